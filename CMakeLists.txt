@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(ahrs VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(AHRS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(AHRS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+set(AHRS_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
+set(AHRS_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with DESIGN.md and data/ (read-only)")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+# Warnings are errors for the project's own code.
+add_library(ahrs_warnings INTERFACE)
+target_compile_options(ahrs_warnings INTERFACE -Wall -Wextra -Werror)
+
+if(AHRS_SANITIZE)
+  add_compile_options(-fsanitize=${AHRS_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${AHRS_SANITIZE})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(drivers)
+add_subdirectory(calibration)
+add_subdirectory(fusion)
+add_subdirectory(apps)
+
+if(AHRS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(AHRS_BUILD_BENCHMARKS)
+  add_subdirectory(tools/bench)
+endif()

@@ -1,0 +1,72 @@
+#pragma once
+// The `ahrs` program's configuration: one YAML file, one section per part. The embedded
+// default is this struct's defaults; `ahrs config --defaults` prints it with comments, and
+// config/ahrs.yaml is that output.
+#include <string>
+
+#include "ahrs/core/config.hpp"
+#include "ahrs/drivers/sim_imu.hpp"
+#include "ahrs/fusion/factory.hpp"
+
+namespace ahrs::app {
+
+struct RunParams {
+  std::string driver = "sim";
+  std::string log;             // replay driver input
+  double speed = 1.0;          // 1 = live pace, N = N times faster, 0 = as fast as possible
+  double duration_s = 15.0;    // stop after this much sensor time, 0 = until the source ends
+  double print_rate_hz = 4.0;  // attitude lines per second of sensor time on stderr
+
+  template <class V>
+  void visit(V& v) {
+    v("driver", driver, "sample source", config::Choices{{"sim", "replay"}});
+    v("log", log, "log file for the replay driver");
+    v("speed", speed, "replay/sim pace: 1 live, N times faster, 0 as fast as possible",
+      config::Range{0.0, 1e6});
+    v("duration_s", duration_s, "stop after this much sensor time, 0 = until the source ends [s]",
+      config::Range{0.0, 1e9});
+    v("print_rate_hz", print_rate_hz, "attitude lines printed per second of sensor time [Hz]",
+      config::Range{0.0, 1000.0});
+  }
+};
+
+struct OutputParams {
+  std::string frame = "enu";
+
+  template <class V>
+  void visit(V& v) {
+    v("frame", frame, "earth frame of the published attitude", config::Choices{{"enu", "ned"}});
+  }
+};
+
+struct CalibrationRef {
+  std::string file;  // empty: identity calibration
+
+  template <class V>
+  void visit(V& v) {
+    v("file", file, "calibration YAML written by `ahrs calibrate` (empty: none)");
+  }
+};
+
+struct AppConfig {
+  RunParams run;
+  drivers::SimParams sim;
+  fusion::FusionParams fusion;
+  CalibrationRef calibration;
+  OutputParams output;
+
+  template <class V>
+  void visit(V& v) {
+    v("run", run, "what `ahrs run` drives and how fast");
+    v("sim", sim, "simulated IMU (driver: sim, and `ahrs sim`)");
+    v("fusion", fusion, "attitude filter");
+    v("calibration", calibration, "sensor calibration");
+    v("output", output, "output conventions");
+  }
+};
+
+// Defaults, overridden by the file when `path` is not empty.
+AppConfig load_app_config(const std::string& path);
+std::string default_config_yaml();
+
+}  // namespace ahrs::app

@@ -1,0 +1,42 @@
+// ahrs: attitude and heading reference system for MPU9250-class IMUs. Errors thrown by the
+// libraries are caught here, once, and printed as one line with a non-zero exit.
+#include <cstdio>
+#include <exception>
+
+#include "ahrs/core/error.hpp"
+#include "ahrs/core/logging.hpp"
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "ahrs: attitude and heading reference system for MPU9250-class IMUs.\n"
+      "Calibrated accel/gyro/mag samples drive an attitude filter; results go to files, stdout\n"
+      "or DDS. Human text goes to stderr; --json results to stdout."};
+  app.require_subcommand(1);
+  app.fallthrough();  // global options may follow the subcommand name
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
+      ->capture_default_str()
+      ->each([](const std::string& level) { ahrs::init_logging(level); });
+  app.set_version_flag("--version", "ahrs 0.1.0");
+
+  ahrs::app::register_config(app);
+  ahrs::app::register_run(app);
+  ahrs::app::register_replay(app);
+  ahrs::app::register_sim(app);
+  ahrs::app::register_bench(app);
+
+  try {
+    ahrs::init_logging("info");
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const ahrs::Error& e) {
+    std::fprintf(stderr, "ahrs: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ahrs: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

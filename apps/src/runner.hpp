@@ -1,0 +1,46 @@
+#pragma once
+// Wiring shared by the subcommands: open a source, calibrate, filter, write, score.
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "ahrs/calibration/sensor_model.hpp"
+#include "ahrs/core/attitude_error.hpp"
+#include "ahrs/drivers/log_io.hpp"
+#include "ahrs/fusion/filter.hpp"
+#include "app_config.hpp"
+
+namespace ahrs::app {
+
+// Options for reading headerless raw-count CSVs, shared by every subcommand that reads logs.
+struct RawOptions {
+  std::string columns;  // empty: the file must have a header
+  double rate_hz = 0.0;
+  double gyro_lsb_per_dps = 131.0;
+  double accel_lsb_per_g = 16384.0;
+  double mag_uT_per_lsb = 0.15;
+  bool lenient = false;
+
+  void add_to(CLI::App& cmd);
+  drivers::LogReadOptions to_read_options() const;
+};
+
+struct ReplayStats {
+  std::uint64_t samples = 0;
+  std::uint64_t skipped = 0;      // flagged invalid by the reader or the filter
+  std::uint64_t bad_records = 0;  // lines the reader could not parse (lenient mode)
+  AttitudeRmse rmse_movement;     // samples with truth and kMovement (BROAD's scored phase)
+  AttitudeRmse rmse_all;          // every sample with truth
+};
+
+// Runs a whole log through calibration and filter; writes every estimate (row-aligned with
+// the input) to `out` if given.
+ReplayStats replay_log(drivers::LogReader& log, const calibration::ImuCalibration& cal,
+                       fusion::AttitudeFilter& filter, drivers::EstimateCsvWriter* out,
+                       EarthFrame frame);
+
+calibration::ImuCalibration load_calibration_or_identity(const std::string& path);
+
+}  // namespace ahrs::app

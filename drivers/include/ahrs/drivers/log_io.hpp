@@ -1,0 +1,103 @@
+#pragma once
+// Recorded logs. The project's CSV log (one header row naming the columns, then one sample per
+// row; README "Log formats"):
+//   t_ns                       int64 ns, sensor monotonic clock (or `t` / `t_s` in seconds)
+//   gyr_x, gyr_y, gyr_z        rad/s, body frame
+//   acc_x, acc_y, acc_z        m/s^2 (specific force, +9.81 up at rest)
+//   mag_x, mag_y, mag_z        uT, body frame (empty or NaN: no magnetometer sample this row)
+//   temp_c                     deg C (optional)
+//   true_w, true_x, true_y, true_z   optional reference attitude, body -> ENU (BROAD: opt_*)
+//   movement                   optional 0/1, BROAD's scored phase
+// The same reader takes BROAD trial CSVs (t, gyr_*, acc_*, mag_*, opt_*, movement) and
+// headerless raw-count CSVs when told the columns, the sample rate and the scale factors.
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ahrs/core/types.hpp"
+
+namespace ahrs::drivers {
+
+// How to read a headerless file of raw counts (e.g. ../shared/data/ece167).
+struct RawCsvSpec {
+  // One name per column: gx gy gz (gyro), ax ay az (accel), mx my mz (mag), t_s, t_ns, temp_c,
+  // or skip.
+  std::vector<std::string> columns{"gx", "gy", "gz"};
+  double rate_hz = 0.0;                // required when there is no time column
+  double gyro_lsb_per_dps = 131.0;     // MPU9250 at +-250 deg/s
+  double accel_lsb_per_g = 16384.0;    // MPU9250 at +-2 g
+  double mag_uT_per_lsb = 0.15;        // AK8963 16-bit
+  double saturation_counts = 32767.0;  // |count| at or beyond this is flagged saturated
+};
+
+// Parses "gx,gy,gz" style column lists; throws Error naming an unknown column.
+std::vector<std::string> parse_raw_columns(const std::string& list);
+
+struct LogReadOptions {
+  // false: the first bad line throws Error("file:line: ..."). true: the line becomes a sample
+  // flagged kInvalid (row alignment kept) and reading goes on; bad_lines() counts them.
+  bool lenient = false;
+  std::optional<RawCsvSpec> raw;  // for headerless files
+};
+
+class LogReader {
+ public:
+  virtual ~LogReader() = default;
+  // Reads the next sample; false at the end of the file. No allocation per sample.
+  virtual bool next(ImuSample& out) = 0;
+  // Line (CSV) or record (binary) number of the sample last returned, 1-based.
+  virtual std::uint64_t position() const = 0;
+  virtual std::uint64_t bad_records() const = 0;
+  virtual const std::string& path() const = 0;
+};
+
+// Opens a CSV log (own format, BROAD, or headerless raw with options.raw). Throws Error.
+std::unique_ptr<LogReader> open_log(const std::string& path, const LogReadOptions& options = {});
+
+// Writes the project's CSV log format, lossless (shortest round-trip decimal for doubles).
+class CsvLogWriter {
+ public:
+  CsvLogWriter(const std::string& path, bool with_truth);
+  ~CsvLogWriter();
+  CsvLogWriter(const CsvLogWriter&) = delete;
+  CsvLogWriter& operator=(const CsvLogWriter&) = delete;
+  void write(const ImuSample& s);
+  void flush();
+
+ private:
+  std::FILE* f_ = nullptr;
+  std::string path_;
+  bool with_truth_;
+  std::vector<char> buf_;
+};
+
+// Writes `t,w,x,y,z` (seconds, quaternion body -> earth) per estimate.
+class EstimateCsvWriter {
+ public:
+  explicit EstimateCsvWriter(const std::string& path, bool extended = false);
+  ~EstimateCsvWriter();
+  EstimateCsvWriter(const EstimateCsvWriter&) = delete;
+  EstimateCsvWriter& operator=(const EstimateCsvWriter&) = delete;
+  void write(const AttitudeRecord& r);
+  void flush();
+
+ private:
+  std::FILE* f_ = nullptr;
+  std::string path_;
+  bool extended_;
+};
+
+// A whole numeric CSV (optional header row) as rows of doubles; for the batch tools.
+struct NumericTable {
+  std::vector<std::string> header;  // empty if the file has none
+  std::vector<std::vector<double>> rows;
+  std::size_t columns = 0;
+};
+// Every row must have the same number of fields; a non-numeric field throws "file:line: ...".
+// NaN fields are kept as NaN.
+NumericTable read_numeric_csv(const std::string& path);
+
+}  // namespace ahrs::drivers

@@ -1,0 +1,41 @@
+#pragma once
+// Shared test helpers: where the read-only data is, temporary folders, running the ahrs program.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace ahrs::test {
+
+// ../shared (DESIGN.md, data/); tests read the data there and never copy it.
+std::filesystem::path shared_dir();
+std::filesystem::path broad_dir();
+std::filesystem::path ece167_dir();
+std::filesystem::path source_dir();
+
+// A fresh folder under the system temp dir, removed when the object dies.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+void write_file(const std::string& path, const std::string& text);
+std::string read_file(const std::string& path);
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+// Runs the built `ahrs` program with these arguments (no shell), with a time limit.
+CommandResult run_ahrs(const std::vector<std::string>& args, double timeout_s = 120.0);
+
+}  // namespace ahrs::test

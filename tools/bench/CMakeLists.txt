@@ -1,0 +1,1 @@
+# Google Benchmark programs (filled by later work)
