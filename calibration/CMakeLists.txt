@@ -1,7 +1,6 @@
-add_library(ahrs_calibration
-  src/sensor_model.cpp
-  src/calibration_file.cpp
-)
+# Every src/*.cpp (and src/*/*.cpp) is part of the library.
+file(GLOB_RECURSE ahrs_calibration_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(ahrs_calibration ${ahrs_calibration_sources})
 add_library(ahrs::calibration ALIAS ahrs_calibration)
 target_include_directories(ahrs_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ahrs_calibration PUBLIC ahrs::core PRIVATE ahrs_warnings)

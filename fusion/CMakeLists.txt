@@ -1,7 +1,6 @@
-add_library(ahrs_fusion
-  src/complementary.cpp
-  src/factory.cpp
-)
+# Every src/*.cpp (and src/*/*.cpp) is part of the library.
+file(GLOB_RECURSE ahrs_fusion_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(ahrs_fusion ${ahrs_fusion_sources})
 add_library(ahrs::fusion ALIAS ahrs_fusion)
 target_include_directories(ahrs_fusion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ahrs_fusion PUBLIC ahrs::core PRIVATE ahrs_warnings)

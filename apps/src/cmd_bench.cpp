@@ -65,6 +65,7 @@ std::vector<Trial> list_trials(const std::filesystem::path& dir) {
 
 }  // namespace
 
+namespace {
 void register_bench(CLI::App& app) {
   auto* bench = app.add_subcommand("bench", "Benchmarks and evaluations");
   bench->require_subcommand(1);
@@ -139,5 +140,9 @@ void register_bench(CLI::App& app) {
     }
   });
 }
+
+}  // namespace
+
+AHRS_REGISTER_COMMAND(80, register_bench);
 
 }  // namespace ahrs::app

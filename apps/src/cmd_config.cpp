@@ -6,6 +6,7 @@
 
 namespace ahrs::app {
 
+namespace {
 void register_config(CLI::App& app) {
   auto* cmd = app.add_subcommand("config", "Print the default configuration or check a file");
   auto* defaults =
@@ -26,5 +27,9 @@ void register_config(CLI::App& app) {
     }
   });
 }
+
+}  // namespace
+
+AHRS_REGISTER_COMMAND(90, register_config);
 
 }  // namespace ahrs::app

@@ -8,6 +8,7 @@
 
 namespace ahrs::app {
 
+namespace {
 void register_replay(CLI::App& app) {
   struct Opts {
     std::string log, out, config, calibration, filter, frame;
@@ -72,5 +73,9 @@ void register_replay(CLI::App& app) {
     }
   });
 }
+
+}  // namespace
+
+AHRS_REGISTER_COMMAND(20, register_replay);
 
 }  // namespace ahrs::app

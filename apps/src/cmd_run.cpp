@@ -36,6 +36,7 @@ class Source {
 
 }  // namespace
 
+namespace {
 void register_run(CLI::App& app) {
   struct Opts {
     std::string config, driver, log, speed, calibration, filter;
@@ -146,5 +147,9 @@ void register_run(CLI::App& app) {
     }
   });
 }
+
+}  // namespace
+
+AHRS_REGISTER_COMMAND(10, register_run);
 
 }  // namespace ahrs::app

@@ -8,6 +8,7 @@
 
 namespace ahrs::app {
 
+namespace {
 void register_sim(CLI::App& app) {
   struct Opts {
     std::string out, config;
@@ -39,5 +40,9 @@ void register_sim(CLI::App& app) {
                  cfg.sim.rate_hz);
   });
 }
+
+}  // namespace
+
+AHRS_REGISTER_COMMAND(60, register_sim);
 
 }  // namespace ahrs::app

@@ -1,11 +1,34 @@
 // ahrs: attitude and heading reference system for MPU9250-class IMUs. Errors thrown by the
 // libraries are caught here, once, and printed as one line with a non-zero exit.
+#include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <utility>
+#include <vector>
 
 #include "ahrs/core/error.hpp"
 #include "ahrs/core/logging.hpp"
 #include "commands.hpp"
+
+namespace ahrs::app {
+namespace {
+std::vector<std::pair<int, RegisterFn>>& registry() {
+  static std::vector<std::pair<int, RegisterFn>> r;
+  return r;
+}
+}  // namespace
+
+bool add_command(int order, RegisterFn fn) {
+  registry().emplace_back(order, fn);
+  return true;
+}
+
+void register_all_commands(CLI::App& app) {
+  auto r = registry();
+  std::stable_sort(r.begin(), r.end(), [](auto& a, auto& b) { return a.first < b.first; });
+  for (const auto& [order, fn] : r) fn(app);
+}
+}  // namespace ahrs::app
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -20,11 +43,7 @@ int main(int argc, char** argv) {
       ->each([](const std::string& level) { ahrs::init_logging(level); });
   app.set_version_flag("--version", "ahrs 0.1.0");
 
-  ahrs::app::register_config(app);
-  ahrs::app::register_run(app);
-  ahrs::app::register_replay(app);
-  ahrs::app::register_sim(app);
-  ahrs::app::register_bench(app);
+  ahrs::app::register_all_commands(app);
 
   try {
     ahrs::init_logging("info");
