@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "ahrs/core/types.hpp"
+#include "ahrs/drivers/source.hpp"
 
 namespace ahrs::drivers {
 
@@ -43,11 +44,10 @@ struct LogReadOptions {
   std::optional<RawCsvSpec> raw;  // for headerless files
 };
 
-class LogReader {
+class LogReader : public SampleSource {
  public:
-  virtual ~LogReader() = default;
   // Reads the next sample; false at the end of the file. No allocation per sample.
-  virtual bool next(ImuSample& out) = 0;
+  bool next(ImuSample& out) override = 0;
   // Line (CSV) or record (binary) number of the sample last returned, 1-based.
   virtual std::uint64_t position() const = 0;
   virtual std::uint64_t bad_records() const = 0;

@@ -17,6 +17,7 @@
 #include "ahrs/core/config.hpp"
 #include "ahrs/core/frames.hpp"
 #include "ahrs/core/types.hpp"
+#include "ahrs/drivers/source.hpp"
 
 namespace ahrs::drivers {
 
@@ -139,13 +140,13 @@ struct SimParams {
 
 inline constexpr double kGravity_m_s2 = 9.80665;
 
-class SimImu {
+class SimImu final : public SampleSource {
  public:
   explicit SimImu(const SimParams& params);
 
   // Next sample (truth in truth_q_wxyz, kHasTruth set). Returns false at the end of the run.
   // No allocation.
-  bool next(ImuSample& out);
+  bool next(ImuSample& out) override;
 
   // Truth of the sample last returned.
   const Vec3& true_gyro_bias_rad_s() const { return bias_rad_s_; }
