@@ -1,3 +1,4 @@
+find_package(ZLIB REQUIRED)
 # Every src/*.cpp (and src/*/*.cpp) is part of the library.
 file(GLOB_RECURSE ahrs_drivers_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(ahrs_drivers ${ahrs_drivers_sources})
@@ -5,4 +6,14 @@ add_library(ahrs::drivers ALIAS ahrs_drivers)
 target_include_directories(ahrs_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ahrs_drivers
   PUBLIC ahrs::core fastrtps fastcdr
+  PRIVATE ZLIB::ZLIB  # crc32 of the binary log blocks
   PRIVATE ahrs_warnings)
+
+# DDS: the shipped QoS profiles (config/dds/ahrs_qos.xml) are compiled in as the default, so the
+# program needs no file at run time (drivers/src/dds/participant.cpp).
+set(ahrs_dds_qos_xml ${CMAKE_SOURCE_DIR}/config/dds/ahrs_qos.xml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${ahrs_dds_qos_xml})
+file(READ ${ahrs_dds_qos_xml} AHRS_DDS_QOS_XML)
+configure_file(src/dds/default_qos.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/ahrs_dds_default_qos.hpp
+  @ONLY)
+target_include_directories(ahrs_drivers PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -13,6 +13,7 @@
 #include <fast_float/fast_float.h>
 
 #include "ahrs/core/error.hpp"
+#include "ahrs/drivers/binary_log.hpp"
 
 namespace ahrs::drivers {
 namespace {
@@ -462,6 +463,8 @@ std::vector<std::string> parse_raw_columns(const std::string& list) {
 }
 
 std::unique_ptr<LogReader> open_log(const std::string& path, const LogReadOptions& options) {
+  // The binary log is recognised by its magic, whatever the file is called.
+  if (is_binary_log(path)) return std::make_unique<BinaryLogReader>(path);
   return std::make_unique<CsvLogReader>(path, options);
 }
 

@@ -54,7 +54,8 @@ class LogReader : public SampleSource {
   virtual const std::string& path() const = 0;
 };
 
-// Opens a CSV log (own format, BROAD, or headerless raw with options.raw). Throws Error.
+// Opens a log: the binary format (binary_log.hpp, recognised by its magic) or a CSV log (own
+// format, BROAD, or headerless raw with options.raw). Throws Error.
 std::unique_ptr<LogReader> open_log(const std::string& path, const LogReadOptions& options = {});
 
 // Writes the project's CSV log format, lossless (shortest round-trip decimal for doubles).

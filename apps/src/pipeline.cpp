@@ -1,0 +1,1 @@
+// Concrete pipeline wiring (filled in by the pipeline work).

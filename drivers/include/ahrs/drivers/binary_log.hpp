@@ -1,0 +1,103 @@
+#pragma once
+// Compact binary IMU log (docs/pipeline.md "Binary log format"), for speed and crash safety:
+//   file   = header (64 bytes) then blocks until the end of the file
+//   header = magic "AHRSBLOG", u32 version (1), u32 header_bytes (64), u32 record_bytes (128),
+//            u32 records_per_block, i64 created_unix_ns, 28 reserved zero bytes,
+//            u32 CRC32 of the 60 bytes before it
+//   block  = u32 magic "BLK1", u32 record_count (1..records_per_block), u64 block_index
+//            (0, 1, ...), i64 first_t_ns, u32 CRC32 of the payload, u32 CRC32 of the 28 header
+//            bytes before it; then record_count records (payload)
+//   record = i64 t_ns, f64 gyro[3] rad/s, f64 accel[3] m/s^2, f64 mag[3] uT, f64 temp_c,
+//            f64 truth_wxyz[4], u32 flags (sample_flags), u32 seq   -- 128 bytes, little endian
+// Every field of ImuSample is stored bit for bit, so a recording is lossless. The writer hands
+// every full block to the OS at once, so a crash loses at most the block being filled (plus
+// whatever flush() had not yet written); the reader keeps every intact block before a truncated
+// or corrupt one and reports the tail (tail_status()).
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ahrs/core/types.hpp"
+#include "ahrs/drivers/log_io.hpp"
+
+namespace ahrs::drivers {
+
+inline constexpr char kBinaryLogMagic[8] = {'A', 'H', 'R', 'S', 'B', 'L', 'O', 'G'};
+inline constexpr std::uint32_t kBinaryLogVersion = 1;
+inline constexpr std::size_t kBinaryLogHeaderBytes = 64;
+inline constexpr std::size_t kBinaryLogBlockHeaderBytes = 32;
+inline constexpr std::size_t kBinaryLogRecordBytes = 128;
+
+// True when the file starts with the binary log magic (false for CSV, short or missing files).
+bool is_binary_log(const std::string& path);
+
+class BinaryLogWriter {
+ public:
+  // records_per_block: a crash loses at most this many samples (256 = 0.26 s at 1 kHz).
+  explicit BinaryLogWriter(const std::string& path, std::uint32_t records_per_block = 256);
+  ~BinaryLogWriter();  // flushes
+  BinaryLogWriter(const BinaryLogWriter&) = delete;
+  BinaryLogWriter& operator=(const BinaryLogWriter&) = delete;
+
+  // Appends one sample; a full block goes to the OS at once. No allocation. Throws Error on a
+  // failed write.
+  void write(const ImuSample& s);
+  // Writes the partial block (a short block) and fflush()es. sync() also fsync()s the file.
+  void flush();
+  void sync();
+
+  std::uint64_t records_written() const { return records_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  void write_block();
+
+  std::FILE* f_ = nullptr;
+  std::string path_;
+  std::uint32_t per_block_;
+  std::vector<unsigned char> block_;  // header + payload of the block being filled
+  std::uint32_t in_block_ = 0;
+  std::uint64_t block_index_ = 0, records_ = 0;
+  TimeNs first_t_ns_ = 0;
+};
+
+// What the reader found after the last good block.
+enum class BinaryTail { kClean, kTruncated, kCorrupt };
+
+class BinaryLogReader final : public LogReader {
+ public:
+  // Throws Error naming the file for a missing file, a bad magic, version or header CRC.
+  explicit BinaryLogReader(const std::string& path);
+  ~BinaryLogReader() override;
+  BinaryLogReader(const BinaryLogReader&) = delete;
+  BinaryLogReader& operator=(const BinaryLogReader&) = delete;
+
+  // Next sample of an intact block; false at the end of the good data (see tail_status()).
+  bool next(ImuSample& out) override;
+  std::uint64_t position() const override { return position_; }        // record number, 1-based
+  std::uint64_t bad_records() const override { return bad_records_; }  // records in a bad tail
+  const std::string& path() const override { return path_; }
+
+  BinaryTail tail_status() const { return tail_; }
+  // "file: truncated block 12 at byte 393280 (..)"; empty while the tail is clean.
+  const std::string& tail_message() const { return tail_message_; }
+  std::uint64_t good_blocks() const { return block_index_; }
+
+ private:
+  bool load_block();
+  void set_tail(BinaryTail tail, const std::string& why);
+
+  std::FILE* f_ = nullptr;
+  std::string path_;
+  std::uint32_t per_block_ = 0;
+  std::vector<unsigned char> payload_;
+  std::uint32_t count_ = 0, index_ = 0;
+  std::uint64_t block_index_ = 0, position_ = 0, bad_records_ = 0, offset_ = 0;
+  BinaryTail tail_ = BinaryTail::kClean;
+  std::string tail_message_;
+  bool done_ = false;
+};
+
+}  // namespace ahrs::drivers

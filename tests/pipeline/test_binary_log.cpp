@@ -1,0 +1,167 @@
+// Binary log: lossless round trip, detection by open_log, and crash behaviour (a truncated or
+// corrupted file keeps every intact block before the damage and reports the tail).
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "ahrs/core/error.hpp"
+#include "ahrs/drivers/binary_log.hpp"
+#include "ahrs/drivers/log_io.hpp"
+#include "ahrs/drivers/sim_imu.hpp"
+#include "test_support.hpp"
+
+namespace ahrs {
+namespace {
+
+using drivers::BinaryLogReader;
+using drivers::BinaryLogWriter;
+using drivers::BinaryTail;
+
+std::vector<ImuSample> sim_samples(std::size_t n) {
+  drivers::SimParams p;
+  p.rate_hz = 200.0;
+  p.duration_s = static_cast<double>(n) / p.rate_hz;
+  drivers::SimImu sim(p);
+  std::vector<ImuSample> out;
+  ImuSample s;
+  while (out.size() < n && sim.next(s)) out.push_back(s);
+  return out;
+}
+
+bool same_bits(const ImuSample& a, const ImuSample& b) {
+  return std::memcmp(&a, &b, sizeof(ImuSample)) == 0;
+}
+
+void write_log(const std::string& path, const std::vector<ImuSample>& v, std::uint32_t per_block) {
+  BinaryLogWriter w(path, per_block);
+  for (const auto& s : v) w.write(s);
+}
+
+std::vector<ImuSample> read_all(drivers::LogReader& r) {
+  std::vector<ImuSample> out;
+  ImuSample s;
+  while (r.next(s)) out.push_back(s);
+  return out;
+}
+
+TEST(BinaryLog, RoundTripIsBitExactIncludingNanAndFlags) {
+  test::TempDir dir;
+  auto v = sim_samples(1000);
+  v[10].mag_uT = {std::numeric_limits<double>::quiet_NaN(), -0.0, 1e-310};
+  v[10].flags |= sample_flags::kMagOverflow | sample_flags::kGapBefore;
+  v[11].seq = 0xffffffffu;
+  const std::string path = dir.file("a.ahrslog");
+  write_log(path, v, 64);  // 15 full blocks and one short one
+  BinaryLogReader r(path);
+  const auto back = read_all(r);
+  ASSERT_EQ(back.size(), v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) ASSERT_TRUE(same_bits(back[i], v[i])) << i;
+  EXPECT_EQ(r.tail_status(), BinaryTail::kClean);
+  EXPECT_EQ(r.good_blocks(), 16u);
+  EXPECT_EQ(r.position(), 1000u);
+  EXPECT_EQ(std::filesystem::file_size(path), 64u + 16u * 32u + 1000u * 128u);
+}
+
+TEST(BinaryLog, OpenLogRecognisesTheMagicWhateverTheName) {
+  test::TempDir dir;
+  const auto v = sim_samples(300);
+  const std::string path = dir.file("looks_like.csv");
+  write_log(path, v, 256);
+  EXPECT_TRUE(drivers::is_binary_log(path));
+  auto r = drivers::open_log(path);
+  const auto back = read_all(*r);
+  ASSERT_EQ(back.size(), 300u);
+  EXPECT_TRUE(same_bits(back[299], v[299]));
+  // A CSV file is still read by the CSV reader.
+  const std::string csv = dir.file("b.csv");
+  {
+    drivers::CsvLogWriter w(csv, true);
+    for (const auto& s : v) w.write(s);
+  }
+  EXPECT_FALSE(drivers::is_binary_log(csv));
+  auto rc = drivers::open_log(csv);
+  EXPECT_EQ(read_all(*rc).size(), 300u);
+}
+
+TEST(BinaryLog, TruncatedFileKeepsEveryCompleteBlock) {
+  test::TempDir dir;
+  const auto v = sim_samples(1000);
+  const std::string path = dir.file("t.ahrslog");
+  write_log(path, v, 100);  // 10 blocks of 100
+  const std::uintmax_t block = 32 + 100 * 128;
+  // Cut in the middle of block 7's payload, then inside block 7's header.
+  for (const std::uintmax_t cut : {64 + 7 * block + 32 + 5000, 64 + 7 * block + 10}) {
+    std::filesystem::resize_file(path, cut);
+    BinaryLogReader r(path);
+    const auto back = read_all(r);
+    ASSERT_EQ(back.size(), 700u) << cut;
+    EXPECT_TRUE(same_bits(back[699], v[699]));
+    EXPECT_EQ(r.tail_status(), BinaryTail::kTruncated);
+    EXPECT_NE(r.tail_message().find("truncated"), std::string::npos) << r.tail_message();
+    EXPECT_NE(r.tail_message().find("block 7"), std::string::npos) << r.tail_message();
+  }
+}
+
+TEST(BinaryLog, CorruptPayloadOrHeaderStopsAtTheBadBlock) {
+  test::TempDir dir;
+  const auto v = sim_samples(1000);
+  const std::uintmax_t block = 32 + 100 * 128;
+  for (const std::uintmax_t at : {64 + 4 * block + 32 + 777, 64 + 4 * block + 5}) {
+    const std::string path = dir.file("c.ahrslog");
+    write_log(path, v, 100);
+    std::string bytes = test::read_file(path);
+    bytes[at] = static_cast<char>(bytes[at] ^ 0x10);  // one flipped bit
+    test::write_file(path, bytes);
+    BinaryLogReader r(path);
+    const auto back = read_all(r);
+    ASSERT_EQ(back.size(), 400u) << at;
+    EXPECT_TRUE(same_bits(back[399], v[399]));
+    EXPECT_EQ(r.tail_status(), BinaryTail::kCorrupt);
+    EXPECT_NE(r.tail_message().find("block 4"), std::string::npos) << r.tail_message();
+  }
+}
+
+TEST(BinaryLog, CrashLosesOnlyTheUnflushedBlock) {
+  test::TempDir dir;
+  const auto v = sim_samples(650);
+  const std::string path = dir.file("crash.ahrslog");
+  // Copy the file while the writer is still open: what a crash at this point leaves behind.
+  const std::string snapshot = dir.file("snapshot.ahrslog");
+  {
+    BinaryLogWriter w(path, 256);
+    for (const auto& s : v) w.write(s);
+    std::filesystem::copy_file(path, snapshot);
+    w.flush();
+    std::filesystem::copy_file(path, dir.file("flushed.ahrslog"));
+  }
+  BinaryLogReader crashed(snapshot);
+  EXPECT_EQ(read_all(crashed).size(), 512u);  // two full blocks reached the OS
+  EXPECT_EQ(crashed.tail_status(), BinaryTail::kClean);
+  BinaryLogReader flushed(dir.file("flushed.ahrslog"));
+  EXPECT_EQ(read_all(flushed).size(), 650u);
+}
+
+TEST(BinaryLog, BadHeaderIsAOneLineError) {
+  test::TempDir dir;
+  const std::string path = dir.file("h.ahrslog");
+  write_log(path, sim_samples(10), 4);
+  std::string bytes = test::read_file(path);
+  bytes[8] = 9;  // version 9
+  test::write_file(path, bytes);
+  try {
+    BinaryLogReader r(path);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("CRC"), std::string::npos) << e.what();
+  }
+  test::write_file(path, std::string("AHRSBLOG\x01\x00", 10));
+  EXPECT_THROW(drivers::open_log(path), Error);
+  EXPECT_THROW(BinaryLogReader(dir.file("missing")), Error);
+}
+
+}  // namespace
+}  // namespace ahrs
