@@ -1,0 +1,220 @@
+#include "ahrs/calibration/allan.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ahrs/core/error.hpp"
+
+namespace ahrs::calibration {
+
+StreamingAllan::StreamingAllan(const AllanParams& params) : p_(params) {
+  if (p_.points_per_octave < 1 || p_.points_per_octave > 16)
+    throw Error("allan: points_per_octave must be 1..16, got " +
+                std::to_string(p_.points_per_octave));
+  if (!(p_.min_clusters >= 2.0)) throw Error("allan: min_clusters must be >= 2");
+  j_hi_ = 2 * p_.points_per_octave;
+  levels_.resize(kMaxLevels);  // the only allocation; every level starts with S_0 = 0
+  for (auto& lv : levels_) lv.pushes = 1;
+}
+
+// Level L receives S_n at every n = k 2^L and adds the second differences
+// d = S_k - 2 S_{k-j} + S_{k-2j} (in units of the stride) for its j.
+void StreamingAllan::push(int level, const std::array<double, 4>& s) noexcept {
+  Level& lv = levels_[static_cast<std::size_t>(level)];
+  const std::uint64_t k = lv.pushes++;
+  lv.ring[k & (kRing - 1)] = s;
+  const int j_lo = level == 0 ? 1 : p_.points_per_octave;
+  const std::uint64_t j_max = std::min<std::uint64_t>(static_cast<std::uint64_t>(j_hi_ - 1), k / 2);
+  for (std::uint64_t j = static_cast<std::uint64_t>(j_lo); j <= j_max; ++j) {
+    const auto& a = lv.ring[k & (kRing - 1)];
+    const auto& b = lv.ring[(k - j) & (kRing - 1)];
+    const auto& c = lv.ring[(k - 2 * j) & (kRing - 1)];
+    auto& acc = lv.sum_sq[j];
+    for (int i = 0; i < 4; ++i) {
+      const double d = a[i] - 2.0 * b[i] + c[i];
+      acc[i] += d * d;
+    }
+    ++lv.terms[j];
+  }
+}
+
+void StreamingAllan::add(const Vec3& rate) noexcept {
+  if (n_ == 0) offset_ = {rate[0], rate[1], rate[2], 0.0};
+  // S_{n+1} = S_n + (y_n - offset); the offset cancels in every second difference.
+  for (int i = 0; i < 3; ++i) sum_[static_cast<std::size_t>(i)] += rate[i] - offset_[i];
+  ++n_;
+  push(0, sum_);
+  for (int level = 1; level < kMaxLevels && (n_ & ((std::uint64_t{1} << level) - 1)) == 0; ++level)
+    push(level, sum_);
+}
+
+std::vector<AllanPoint> StreamingAllan::curve(double tau0_s) const {
+  std::vector<AllanPoint> out;
+  if (!(tau0_s > 0.0) || n_ < 3) return out;
+  for (int level = 0; level < kMaxLevels; ++level) {
+    const Level& lv = levels_[static_cast<std::size_t>(level)];
+    const int j_lo = level == 0 ? 1 : p_.points_per_octave;
+    for (int j = j_lo; j < j_hi_; ++j) {
+      const std::uint64_t stride = std::uint64_t{1} << level;
+      const std::uint64_t m = static_cast<std::uint64_t>(j) * stride;
+      const std::uint64_t terms = lv.terms[static_cast<std::size_t>(j)];
+      if (terms == 0 || static_cast<double>(n_) < p_.min_clusters * static_cast<double>(m))
+        continue;
+      AllanPoint pt;
+      pt.tau_s = static_cast<double>(m) * tau0_s;
+      pt.m = m;
+      pt.stride = stride;
+      pt.terms = terms;
+      // AVAR = <d^2> / (2 m^2): d is m times the difference of two adjacent cluster means.
+      const double md = static_cast<double>(m);
+      for (int i = 0; i < 3; ++i)
+        pt.adev[i] = std::sqrt(lv.sum_sq[static_cast<std::size_t>(j)][i] /
+                               (2.0 * md * md * static_cast<double>(terms)));
+      out.push_back(pt);
+    }
+  }
+  // Degrees of freedom and confidence bounds from each axis's local noise type.
+  std::vector<double> tau(out.size()), dev(out.size());
+  for (std::size_t k = 0; k < out.size(); ++k) tau[k] = out[k].tau_s;
+  for (int i = 0; i < 3; ++i) {
+    for (std::size_t k = 0; k < out.size(); ++k) dev[k] = out[k].adev[i];
+    const auto slope = local_slopes(tau, dev, 1.0);
+    for (std::size_t k = 0; k < out.size(); ++k) {
+      AllanPoint& pt = out[k];
+      const double s = std::isfinite(slope[k]) ? slope[k] : -0.5;
+      double edf = overlapping_edf(static_cast<double>(n_ + 1), static_cast<double>(pt.m), s);
+      edf = std::clamp(edf, 1.0, static_cast<double>(pt.terms));
+      pt.edf[i] = edf;
+      // sigma^2 edf / chi2_{1-a/2} <= AVAR <= sigma^2 edf / chi2_{a/2}, 68.3 % (z = -+1).
+      const double hi_q = chi_square_quantile(1.0, edf), lo_q = chi_square_quantile(-1.0, edf);
+      pt.adev_low[i] = pt.adev[i] * std::sqrt(edf / hi_q);
+      pt.adev_high[i] =
+          lo_q > 0.0 ? pt.adev[i] * std::sqrt(edf / lo_q) : std::numeric_limits<double>::infinity();
+    }
+  }
+  return out;
+}
+
+std::vector<double> local_slopes(const std::vector<double>& tau_s, const std::vector<double>& adev,
+                                 double half_width_octaves) {
+  const std::size_t n = std::min(tau_s.size(), adev.size());
+  std::vector<double> slope(n, kNaN);
+  const double half_width_ln = half_width_octaves * std::log(2.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(tau_s[i] > 0.0)) continue;
+    const double xi = std::log(tau_s[i]);
+    // Least-squares slope of ln adev over ln tau within the window.
+    double sx = 0, sy = 0, sxx = 0, sxy = 0, cnt = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!(tau_s[k] > 0.0) || !(adev[k] > 0.0) || !std::isfinite(adev[k])) continue;
+      const double x = std::log(tau_s[k]) - xi;
+      if (std::abs(x) > half_width_ln * (1.0 + 1e-9)) continue;
+      const double y = std::log(adev[k]);
+      sx += x;
+      sy += y;
+      sxx += x * x;
+      sxy += x * y;
+      cnt += 1;
+    }
+    const double den = cnt * sxx - sx * sx;
+    if (cnt >= 2 && den > 0.0) slope[i] = (cnt * sxy - sx * sy) / den;
+  }
+  return slope;
+}
+
+namespace {
+
+// A slope line sigma = C tau^e fitted to points: ln C = edf-weighted mean of ln sigma - e ln tau
+// (var(ln sigma) ~ 1 / (2 edf): inverse-variance weights).
+struct LineFit {
+  double w = 0.0, sum = 0.0;
+  int points = 0;
+  void add(double ln_value, double edf) {
+    w += edf;
+    sum += edf * ln_value;
+    ++points;
+  }
+  double value() const { return points > 0 ? std::exp(sum / w) : kNaN; }
+};
+
+}  // namespace
+
+std::array<AxisNoise, 3> fit_noise_terms(const std::vector<AllanPoint>& curve,
+                                         const NoiseFitParams& params) {
+  std::array<AxisNoise, 3> out{};
+  const std::size_t n = curve.size();
+  if (n == 0) return out;
+  std::vector<double> tau(n), dev(n), edf(n);
+  for (std::size_t k = 0; k < n; ++k) tau[k] = curve[k].tau_s;
+  for (int i = 0; i < 3; ++i) {
+    AxisNoise& r = out[static_cast<std::size_t>(i)];
+    for (std::size_t k = 0; k < n; ++k) {
+      dev[k] = curve[k].adev[i];
+      edf[k] = curve[k].edf[i] > 0.0 ? curve[k].edf[i] : 1.0;
+    }
+    // Bias instability: the minimum of the curve / sqrt(2 ln2 / pi) = 0.664.
+    const std::size_t k_min =
+        static_cast<std::size_t>(std::min_element(dev.begin(), dev.end()) - dev.begin());
+    r.bias_instability = dev[k_min] / 0.664;
+    r.bias_instability_tau_s = tau[k_min];
+    r.bias_instability_at_end = k_min + 1 == n;
+
+    // ARW: slope -1/2 line through the white-noise region left of the minimum, at tau = 1 s.
+    const auto slope = local_slopes(tau, dev, params.slope_half_width_octaves);
+    LineFit arw;
+    std::size_t k_best = n;
+    for (std::size_t k = 0; k <= k_min; ++k) {
+      if (!std::isfinite(slope[k]) || !(dev[k] > 0.0)) continue;
+      if (std::abs(slope[k] + 0.5) <= params.slope_tolerance)
+        arw.add(std::log(dev[k]) + 0.5 * std::log(tau[k]), edf[k]);
+      if (k_best == n || std::abs(slope[k] + 0.5) < std::abs(slope[k_best] + 0.5)) k_best = k;
+    }
+    if (arw.points == 0 && k_best < n)
+      arw.add(std::log(dev[k_best]) + 0.5 * std::log(tau[k_best]), 1.0);
+    r.arw = arw.value();
+    r.arw_points = arw.points;
+
+    // RRW: slope +1/2 line sigma = K sqrt(tau / 3) through the region right of the minimum,
+    // fitted to the variance left after the white noise N^2 / tau; K is its value at 3 s.
+    if (std::isfinite(r.arw) && k_min + 1 < n) {
+      std::vector<double> t_rest, dev_rest, edf_rest;
+      for (std::size_t k = k_min; k < n; ++k) {
+        const double var = dev[k] * dev[k] - r.arw * r.arw / tau[k];
+        if (var <= 0.0) continue;
+        t_rest.push_back(tau[k]);
+        dev_rest.push_back(std::sqrt(var));
+        edf_rest.push_back(edf[k]);
+      }
+      const auto slope_rest = local_slopes(t_rest, dev_rest, params.slope_half_width_octaves);
+      LineFit rrw;
+      for (std::size_t k = 0; k < t_rest.size(); ++k)
+        if (std::isfinite(slope_rest[k]) && std::abs(slope_rest[k] - 0.5) <= params.slope_tolerance)
+          rrw.add(std::log(dev_rest[k]) + 0.5 * std::log(3.0 / t_rest[k]), edf_rest[k]);
+      r.rrw = rrw.value();
+      r.rrw_points = rrw.points;
+    }
+  }
+  return out;
+}
+
+double overlapping_edf(double n, double m, double slope) {
+  if (slope <= -0.25) {  // white FM (angle random walk)
+    return (3.0 * (n - 1.0) / (2.0 * m) - 2.0 * (n - 2.0) / n) *
+           (4.0 * m * m / (4.0 * m * m + 5.0));
+  }
+  if (slope < 0.25) {  // flicker FM (bias instability)
+    if (m <= 1.0) return 2.0 * (n - 2.0) / (2.3 * n - 4.9);
+    return 5.0 * n * n / (4.0 * m * (n + 3.0 * m));
+  }
+  // random-walk FM (rate random walk)
+  return (n - 2.0) / m * ((n - 1.0) * (n - 1.0) - 3.0 * m * (n - 1.0) + 4.0 * m * m) /
+         ((n - 3.0) * (n - 3.0));
+}
+
+double chi_square_quantile(double z, double nu) {
+  const double a = 2.0 / (9.0 * nu);
+  const double c = 1.0 - a + z * std::sqrt(a);
+  return c > 0.0 ? nu * c * c * c : 0.0;
+}
+
+}  // namespace ahrs::calibration
