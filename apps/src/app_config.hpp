@@ -5,8 +5,11 @@
 #include <string>
 
 #include "ahrs/core/config.hpp"
+#include "ahrs/drivers/dds/dds_params.hpp"
+#include "ahrs/drivers/mpu9250/params.hpp"
 #include "ahrs/drivers/sim_imu.hpp"
 #include "ahrs/fusion/factory.hpp"
+#include "pipeline.hpp"
 
 namespace ahrs::app {
 
@@ -19,7 +22,7 @@ struct RunParams {
 
   template <class V>
   void visit(V& v) {
-    v("driver", driver, "sample source", config::Choices{{"sim", "replay"}});
+    v("driver", driver, "sample source", config::Choices{{"sim", "replay", "mpu9250"}});
     v("log", log, "log file for the replay driver");
     v("speed", speed, "replay/sim pace: 1 live, N times faster, 0 as fast as possible",
       config::Range{0.0, 1e6});
@@ -51,17 +54,23 @@ struct CalibrationRef {
 struct AppConfig {
   RunParams run;
   drivers::SimParams sim;
+  drivers::Mpu9250Params mpu9250;
   fusion::FusionParams fusion;
   CalibrationRef calibration;
   OutputParams output;
+  PipelineParams pipeline;
+  drivers::dds::DdsParams dds;
 
   template <class V>
   void visit(V& v) {
     v("run", run, "what `ahrs run` drives and how fast");
     v("sim", sim, "simulated IMU (driver: sim, and `ahrs sim`)");
+    v("mpu9250", mpu9250, "MPU9250/MPU9255 on Linux i2c-dev or spidev (driver: mpu9250)");
     v("fusion", fusion, "attitude filter");
     v("calibration", calibration, "sensor calibration");
     v("output", output, "output conventions");
+    v("pipeline", pipeline, "live pipeline: queues, threads, state file, background refits");
+    v("dds", dds, "DDS publishing (Fast DDS; topics and QoS: docs/dds.md)");
   }
 };
 
