@@ -1,0 +1,74 @@
+#pragma once
+// DDS settings (config section `dds`). docs/dds.md explains topics, QoS, scope and security.
+#include <string>
+#include <vector>
+
+#include "ahrs/core/config.hpp"
+
+namespace ahrs::drivers::dds {
+
+// DDS-Security (OMG DDS-Security 1.1 builtin plugins: PKI-DH authentication, signed
+// governance/permissions access control, AES-GCM-GMAC encryption). File paths, PEM / S/MIME;
+// tools/make_demo_certs.sh makes a demo set.
+struct SecurityParams {
+  bool enabled = false;
+  std::string identity_ca;     // CA certificate that signed every participant's certificate
+  std::string certificate;     // this participant's certificate
+  std::string private_key;     // its private key
+  std::string permissions_ca;  // CA certificate that signed governance and permissions
+  std::string governance;      // signed governance document (.p7s)
+  std::string permissions;     // signed permissions document (.p7s) naming this certificate
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, "authenticate, access-control and encrypt (needs all files below)");
+    v("identity_ca", identity_ca, "identity CA certificate (PEM)");
+    v("certificate", certificate, "this participant's certificate (PEM), signed by identity_ca");
+    v("private_key", private_key, "this participant's private key (PEM)");
+    v("permissions_ca", permissions_ca, "CA certificate that signed governance and permissions");
+    v("governance", governance, "signed governance document (S/MIME, .p7s)");
+    v("permissions", permissions, "signed permissions document (S/MIME, .p7s)");
+  }
+};
+
+struct DdsParams {
+  bool enabled = false;
+  int domain_id = 0;
+  std::string scope = "localhost";
+  std::string profiles_file;  // empty: the compiled-in copy of config/dds/ahrs_qos.xml
+  std::string frame_id = "imu_link";
+  int localhost_participants = 32;
+  std::vector<std::string> network_interfaces;
+  std::vector<std::string> network_peers;
+  bool shared_memory = true;
+  SecurityParams security;
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled,
+      "publish over DDS in `ahrs run` (off by default: offline runs open no sockets)");
+    v("domain_id", domain_id, "DDS domain; only participants in the same domain meet",
+      config::Range{0, 232});
+    v("scope", scope,
+      "discovery scope: localhost (shared memory + UDP on 127.0.0.1, unicast discovery, no "
+      "multicast) or network (UDP on network_interfaces, multicast discovery unless "
+      "network_peers is set)",
+      config::Choices{{"localhost", "network"}});
+    v("profiles_file", profiles_file,
+      "Fast DDS XML QoS profiles (empty: the shipped config/dds/ahrs_qos.xml, compiled in)");
+    v("frame_id", frame_id, "header.frame_id of rt/imu/data and rt/imu/mag (the IMU body frame)");
+    v("localhost_participants", localhost_participants,
+      "localhost scope: participant ids probed on 127.0.0.1 for discovery; raising it lets "
+      "more local processes meet at the cost of more discovery datagrams",
+      config::Range{1, 120});
+    v("network_interfaces", network_interfaces,
+      "network scope: IPv4 addresses of the interfaces to use (empty: all)");
+    v("network_peers", network_peers,
+      "network scope: unicast discovery peers (IPv4 addresses; empty: multicast discovery)");
+    v("shared_memory", shared_memory,
+      "localhost scope: also offer the shared-memory transport (and data-sharing)");
+    v("security", security, "DDS-Security");
+  }
+};
+
+}  // namespace ahrs::drivers::dds
