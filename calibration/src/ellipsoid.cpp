@@ -1,0 +1,631 @@
+#include "ahrs/calibration/ellipsoid.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+
+#include "ahrs/core/error.hpp"
+
+namespace ahrs::calibration {
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+using Points = std::vector<Vector3d>;
+
+constexpr std::size_t kMinPoints = 12;
+
+// The points normalised for conditioning: x' = (x - centre) / scale (scale = RMS distance).
+struct Normalised {
+  Points p;
+  Vector3d centre = Vector3d::Zero();
+  double scale = 1.0;
+};
+
+Normalised normalise(const Points& x) {
+  Normalised n;
+  for (const auto& v : x) n.centre += v;
+  n.centre /= static_cast<double>(x.size());
+  double ss = 0.0;
+  for (const auto& v : x) ss += (v - n.centre).squaredNorm();
+  n.scale = std::sqrt(ss / static_cast<double>(x.size()));
+  if (!(n.scale > 0.0)) n.scale = 1.0;
+  n.p.reserve(x.size());
+  for (const auto& v : x) n.p.push_back((v - n.centre) / n.scale);
+  return n;
+}
+
+// A model in normalised coordinates back to the sensor's: A'(x' - b') = A'/s (x - c - s b').
+SensorCalibration denormalise(const Matrix3d& A_n, const Vector3d& b_n, const Normalised& n) {
+  SensorCalibration c;
+  c.A = A_n / n.scale;
+  c.b = n.centre + n.scale * b_n;
+  return c;
+}
+
+bool finite(const Matrix3d& m) {
+  return m.allFinite();
+}
+
+// Symmetric square root of a symmetric positive-definite matrix; false if not positive.
+bool sqrt_spd(const Matrix3d& M, Matrix3d& root) {
+  Eigen::SelfAdjointEigenSolver<Matrix3d> es(M);
+  if (es.info() != Eigen::Success || !(es.eigenvalues().minCoeff() > 0.0)) return false;
+  root =
+      es.eigenvectors() * es.eigenvalues().cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
+  return finite(root);
+}
+
+// ---- Li and Griffiths 2004: a x^2 + b y^2 + c z^2 + 2f yz + 2g xz + 2h xy + 2p x + 2q y
+// + 2r z + d = 0 subject to 4J - I^2 = 1 (I = a + b + c, J = ab + bc + ca - f^2 - g^2 - h^2),
+// solved as the generalised eigenproblem C1^-1 (S11 - S12 S22^-1 S21) v1 = lambda v1, largest
+// lambda, v2 = -S22^-1 S21 v1. Gives |A (x - b)| = 1 in normalised coordinates.
+bool li_griffiths(const Points& p, Matrix3d& A, Vector3d& b) {
+  Eigen::Matrix<double, 10, 10> S = Eigen::Matrix<double, 10, 10>::Zero();
+  for (const auto& v : p) {
+    const double x = v.x(), y = v.y(), z = v.z();
+    Eigen::Matrix<double, 10, 1> d;
+    d << x * x, y * y, z * z, 2 * y * z, 2 * x * z, 2 * x * y, 2 * x, 2 * y, 2 * z, 1.0;
+    S.selfadjointView<Eigen::Lower>().rankUpdate(d);
+  }
+  S = S.selfadjointView<Eigen::Lower>();
+  const Eigen::Matrix<double, 6, 6> S11 = S.topLeftCorner<6, 6>();
+  const Eigen::Matrix<double, 6, 4> S12 = S.topRightCorner<6, 4>();
+  const Eigen::Matrix<double, 4, 4> S22 = S.bottomRightCorner<4, 4>();
+  const Eigen::Matrix<double, 4, 6> S22inv_S21 =
+      S22.completeOrthogonalDecomposition().solve(S12.transpose());
+  const Eigen::Matrix<double, 6, 6> M = S11 - S12 * S22inv_S21;
+  Eigen::Matrix<double, 6, 6> C1 = Eigen::Matrix<double, 6, 6>::Zero();
+  C1.topLeftCorner<3, 3>() << -1, 1, 1, 1, -1, 1, 1, 1, -1;  // k = 4: k/2 - 1 = 1
+  C1.bottomRightCorner<3, 3>() = -4.0 * Matrix3d::Identity();
+  const Eigen::Matrix<double, 6, 6> E = C1.inverse() * M;
+  if (!E.allFinite()) return false;
+  Eigen::EigenSolver<Eigen::Matrix<double, 6, 6>> es(E);
+  if (es.info() != Eigen::Success) return false;
+  int best = -1;
+  for (int i = 0; i < 6; ++i) {
+    if (std::abs(es.eigenvalues()[i].imag()) > 1e-9 * std::abs(es.eigenvalues()[i].real()))
+      continue;
+    if (best < 0 || es.eigenvalues()[i].real() > es.eigenvalues()[best].real()) best = i;
+  }
+  if (best < 0 || !(es.eigenvalues()[best].real() > 0.0)) return false;
+  const Eigen::Matrix<double, 6, 1> v1 = es.eigenvectors().col(best).real();
+  const Eigen::Matrix<double, 4, 1> v2 = -S22inv_S21 * v1;
+  Matrix3d Q;
+  Q << v1[0], v1[5], v1[4], v1[5], v1[1], v1[3], v1[4], v1[3], v1[2];
+  const Vector3d u(v2[0], v2[1], v2[2]);
+  const double d = v2[3];
+  const Eigen::FullPivLU<Matrix3d> lu(Q);
+  if (!lu.isInvertible()) return false;
+  const Vector3d centre = -lu.solve(u);
+  const double k = centre.dot(Q * centre) - d;  // (x - c)^T Q (x - c) = k
+  if (!(std::abs(k) > 0.0) || !std::isfinite(k)) return false;
+  Matrix3d root;
+  if (!sqrt_spd(Q / k, root)) return false;
+  A = root;
+  b = centre;
+  return A.allFinite() && b.allFinite();
+}
+
+// ---- Geometric fit: minimise sum (|A (x - b)| - 1)^2 by Levenberg-Marquardt, for one of
+// the models (parameters in order): full = symmetric A (A11 A12 A13 A22 A23 A33) + b;
+// diagonal = (A11 A22 A33) + b; sphere = (a) + b; offset = b only with A fixed.
+enum class Model { kFull, kDiagonal, kSphere, kOffset };
+
+const char* model_name(Model m) {
+  switch (m) {
+    case Model::kFull:
+      return "full";
+    case Model::kDiagonal:
+      return "diagonal";
+    case Model::kSphere:
+      return "sphere";
+    case Model::kOffset:
+      return "offset";
+  }
+  return "?";
+}
+
+int model_params(Model m) {
+  switch (m) {
+    case Model::kFull:
+      return 9;
+    case Model::kDiagonal:
+      return 6;
+    case Model::kSphere:
+      return 4;
+    case Model::kOffset:
+      return 3;
+  }
+  return 9;
+}
+
+using VecX = Eigen::VectorXd;
+using MatX = Eigen::MatrixXd;
+
+struct GeoState {
+  Matrix3d A;
+  Vector3d b;
+};
+
+// d(|A d|)/d(params) for one point, and the residual.
+double point_jacobian(Model m, const GeoState& s, const Vector3d& x, double target,
+                      Eigen::Matrix<double, 9, 1>& J) {
+  const Vector3d d = x - s.b;
+  const Vector3d u = s.A * d;
+  const double nu = u.norm();
+  const Vector3d n = nu > 0.0 ? Vector3d(u / nu) : Vector3d::UnitX();
+  const Vector3d db = -(s.A.transpose() * n);
+  switch (m) {
+    case Model::kFull:
+      J << n[0] * d[0], n[0] * d[1] + n[1] * d[0], n[0] * d[2] + n[2] * d[0], n[1] * d[1],
+          n[1] * d[2] + n[2] * d[1], n[2] * d[2], db[0], db[1], db[2];
+      break;
+    case Model::kDiagonal:
+      J << n[0] * d[0], n[1] * d[1], n[2] * d[2], db[0], db[1], db[2], 0, 0, 0;
+      break;
+    case Model::kSphere:
+      J << n.dot(d), db[0], db[1], db[2], 0, 0, 0, 0, 0;
+      break;
+    case Model::kOffset:
+      J << db[0], db[1], db[2], 0, 0, 0, 0, 0, 0;
+      break;
+  }
+  return nu - target;
+}
+
+GeoState apply_step(Model m, const GeoState& s, const VecX& delta) {
+  GeoState r = s;
+  switch (m) {
+    case Model::kFull: {
+      Matrix3d dA;
+      dA << delta[0], delta[1], delta[2], delta[1], delta[3], delta[4], delta[2], delta[4],
+          delta[5];
+      r.A += dA;
+      r.b += delta.segment<3>(6);
+      break;
+    }
+    case Model::kDiagonal:
+      r.A.diagonal() += delta.head<3>();
+      r.b += delta.segment<3>(3);
+      break;
+    case Model::kSphere:
+      r.A += delta[0] * Matrix3d::Identity();
+      r.b += delta.segment<3>(1);
+      break;
+    case Model::kOffset:
+      r.b += delta.head<3>();
+      break;
+  }
+  return r;
+}
+
+double cost(const GeoState& s, const Points& p, const std::vector<char>& use, double target) {
+  double c = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!use[i]) continue;
+    const double e = (s.A * (p[i] - s.b)).norm() - target;
+    c += e * e;
+  }
+  return c;
+}
+
+// Normal matrix J^T J and gradient J^T e over the used points.
+void normal_equations(Model m, const GeoState& s, const Points& p, const std::vector<char>& use,
+                      double target, MatX& JtJ, VecX& Jte) {
+  const int np = model_params(m);
+  Eigen::Matrix<double, 9, 9> H = Eigen::Matrix<double, 9, 9>::Zero();
+  Eigen::Matrix<double, 9, 1> g = Eigen::Matrix<double, 9, 1>::Zero();
+  Eigen::Matrix<double, 9, 1> J;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!use[i]) continue;
+    const double e = point_jacobian(m, s, p[i], target, J);
+    H.selfadjointView<Eigen::Lower>().rankUpdate(J);
+    g += e * J;
+  }
+  H = H.selfadjointView<Eigen::Lower>();
+  JtJ = H.topLeftCorner(np, np);
+  Jte = g.head(np);
+}
+
+// Condition number of the normal matrix after scaling every parameter to unit diagonal.
+double scaled_condition(const MatX& JtJ) {
+  const VecX d = JtJ.diagonal();
+  if ((d.array() <= 0.0).any() || !d.allFinite()) return std::numeric_limits<double>::infinity();
+  const VecX s = d.cwiseSqrt().cwiseInverse();
+  const MatX N = s.asDiagonal() * JtJ * s.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<MatX> es(N);
+  const double lo = es.eigenvalues().minCoeff(), hi = es.eigenvalues().maxCoeff();
+  if (!(lo > 0.0)) return std::numeric_limits<double>::infinity();
+  return hi / lo;
+}
+
+// Levenberg-Marquardt with Marquardt's diagonal scaling; bounded iterations.
+GeoState levenberg_marquardt(Model m, GeoState s, const Points& p, const std::vector<char>& use,
+                             double target, int max_iter, int& iterations) {
+  double lambda = 1e-3;
+  double c = cost(s, p, use, target);
+  MatX JtJ;
+  VecX Jte;
+  for (int it = 0; it < max_iter; ++it) {
+    iterations = it + 1;
+    normal_equations(m, s, p, use, target, JtJ, Jte);
+    bool improved = false;
+    for (int tries = 0; tries < 12 && !improved; ++tries) {
+      MatX H = JtJ;
+      H.diagonal() += lambda * JtJ.diagonal().cwiseMax(1e-12);
+      const VecX delta = H.ldlt().solve(-Jte);
+      if (!delta.allFinite()) {
+        lambda *= 10.0;
+        continue;
+      }
+      const GeoState trial = apply_step(m, s, delta);
+      const double ct = cost(trial, p, use, target);
+      if (std::isfinite(ct) && ct <= c) {
+        const double rel = (c - ct) / std::max(c, 1e-300);
+        s = trial;
+        c = ct;
+        lambda = std::max(lambda / 3.0, 1e-12);
+        improved = true;
+        if (rel < 1e-12 || delta.norm() < 1e-14) return s;
+      } else {
+        lambda *= 4.0;
+      }
+    }
+    if (!improved) return s;  // no step lowers the cost: converged to machine precision
+  }
+  return s;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// Equal-area cells: 10 bands of equal height in z (Archimedes) times 10 sectors in longitude.
+int sphere_cell(const Vector3d& u) {
+  const double n = u.norm();
+  if (!(n > 0.0)) return -1;
+  const double z = std::clamp(u.z() / n, -1.0, 1.0);
+  const int band = std::min(9, static_cast<int>((z + 1.0) * 5.0));
+  const double lon = std::atan2(u.y(), u.x()) + std::numbers::pi;
+  const int sector = std::min(9, static_cast<int>(lon / (2.0 * std::numbers::pi) * 10.0));
+  return band * 10 + sector;
+}
+
+double coverage_of(const Points& p, const std::vector<char>* use, const Matrix3d& A,
+                   const Vector3d& b) {
+  std::array<bool, 100> hit{};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (use && !(*use)[i]) continue;
+    const int c = sphere_cell(A * (p[i] - b));
+    if (c >= 0) hit[static_cast<std::size_t>(c)] = true;
+  }
+  return static_cast<double>(std::count(hit.begin(), hit.end(), true)) / 100.0;
+}
+
+// Output scale: |x_cal| = radius. radius 0: the geometric-mean radius (det A = 1).
+void scale_to_radius(SensorCalibration& cal, double& radius) {
+  const double det = cal.A.determinant();
+  if (!(radius > 0.0)) radius = std::cbrt(1.0 / std::abs(det));
+  cal.A *= radius;
+}
+
+void finish_report(EllipsoidFitResult& r, const Points& x, const std::vector<char>& use) {
+  double s = 0.0, s2 = 0.0, b = 0.0, b2 = 0.0, e2 = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!use[i]) continue;
+    const double before = x[i].norm();
+    const double after = r.cal.apply(x[i]).norm();
+    b += before;
+    b2 += before * before;
+    s += after;
+    s2 += after * after;
+    e2 += (after - r.field_radius) * (after - r.field_radius);
+    ++n;
+  }
+  const double dn = static_cast<double>(std::max<std::size_t>(n, 1));
+  r.norm_mean_before = b / dn;
+  r.norm_std_before = std::sqrt(std::max(0.0, b2 / dn - r.norm_mean_before * r.norm_mean_before));
+  r.norm_mean_after = s / dn;
+  r.norm_std_after = std::sqrt(std::max(0.0, s2 / dn - r.norm_mean_after * r.norm_mean_after));
+  r.residual_rms = std::sqrt(e2 / dn);
+  r.used = n;
+  r.coverage = coverage_of(x, &use, r.cal.A, r.cal.b);
+}
+
+std::string pct(double f) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f %%", f * 100.0);
+  return buf;
+}
+
+// Condition of the full model at a solution (for the dorveaux and algebraic reports).
+double full_condition(const Normalised& n, const Matrix3d& A, const Vector3d& b,
+                      const std::vector<char>& use) {
+  GeoState s{A, b};
+  MatX JtJ;
+  VecX Jte;
+  // Use the symmetric part: the condition describes the data geometry, not the rotation.
+  Eigen::JacobiSVD<Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  s.A = svd.matrixV() * svd.singularValues().asDiagonal() * svd.matrixV().transpose();
+  normal_equations(Model::kFull, s, n.p, use, 1.0, JtJ, Jte);
+  return scaled_condition(JtJ);
+}
+
+// Dorveaux et al. 2009 exactly as the course's CalibrateEllipsoidData3D: A~ = I, B~ = 0;
+// repeat: LS fit of A_k y_i + B_k = y_i / |y_i|, y_i <- A_k y_i + B_k, A~ <- A_k A~,
+// B~ <- A_k B~ + B_k. Corrected data: A~ x + B~ (unit sphere).
+bool dorveaux(const Points& x, int iterations, Matrix3d& A_tilde, Vector3d& B_tilde) {
+  Points y = x;
+  A_tilde.setIdentity();
+  B_tilde.setZero();
+  const Eigen::Index n = static_cast<Eigen::Index>(y.size());
+  MatX D(n, 4);
+  MatX T(n, 3);
+  for (int k = 0; k < iterations; ++k) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Vector3d& v = y[static_cast<std::size_t>(i)];
+      D.row(i) << v.x(), v.y(), v.z(), 1.0;
+      const double nv = v.norm();
+      if (!(nv > 0.0)) return false;
+      T.row(i) = (v / nv).transpose();
+    }
+    // p = M \ Y: the three rows of [A_k | B_k] share the design matrix [y^T 1].
+    const MatX P = D.colPivHouseholderQr().solve(T);  // 4 x 3
+    if (!P.allFinite()) return false;
+    const Matrix3d Ak = P.topRows<3>().transpose();
+    const Vector3d Bk = P.row(3).transpose();
+    for (auto& v : y) v = Ak * v + Bk;
+    B_tilde = Ak * B_tilde + Bk;
+    A_tilde = Ak * A_tilde;
+  }
+  return A_tilde.allFinite() && B_tilde.allFinite();
+}
+
+}  // namespace
+
+EllipsoidMethod parse_ellipsoid_method(const std::string& name) {
+  if (name == "best") return EllipsoidMethod::kBest;
+  if (name == "dorveaux") return EllipsoidMethod::kDorveaux;
+  if (name == "algebraic") return EllipsoidMethod::kAlgebraic;
+  throw Error("unknown ellipsoid method '" + name + "' (expected best, dorveaux or algebraic)");
+}
+
+const char* ellipsoid_method_name(EllipsoidMethod m) {
+  switch (m) {
+    case EllipsoidMethod::kBest:
+      return "best";
+    case EllipsoidMethod::kDorveaux:
+      return "dorveaux";
+    case EllipsoidMethod::kAlgebraic:
+      return "algebraic";
+  }
+  return "?";
+}
+
+double sphere_coverage(std::span<const Eigen::Vector3d> points, const SensorCalibration& cal) {
+  const Points p(points.begin(), points.end());
+  return coverage_of(p, nullptr, cal.A, cal.b);
+}
+
+NormStats norm_stats(std::span<const Eigen::Vector3d> points, const SensorCalibration& cal) {
+  NormStats st;
+  if (points.empty()) return st;
+  double s = 0.0, s2 = 0.0;
+  for (const auto& x : points) {
+    const double v = cal.apply(x).norm();
+    s += v;
+    s2 += v * v;
+  }
+  const double n = static_cast<double>(points.size());
+  st.mean = s / n;
+  st.std = std::sqrt(std::max(0.0, s2 / n - st.mean * st.mean));
+  return st;
+}
+
+EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
+                                 const EllipsoidFitOptions& opts) {
+  EllipsoidFitResult r;
+  r.field_radius = opts.field_radius;
+  // Non-finite points are dropped and counted.
+  Points x;
+  x.reserve(points.size());
+  for (const auto& v : points) {
+    if (v.allFinite())
+      x.push_back(v);
+    else
+      ++r.rejected;
+  }
+  if (x.size() < kMinPoints) {
+    r.error = "too few points for an ellipsoid fit (" + std::to_string(x.size()) +
+              " finite, need at least " + std::to_string(kMinPoints) + ")";
+    return r;
+  }
+  const Normalised n = normalise(x);
+  // Points on a plane (a rotation about one axis only) determine no ellipsoid.
+  {
+    Matrix3d cov = Matrix3d::Zero();
+    for (const auto& v : n.p) cov += v * v.transpose();
+    Eigen::SelfAdjointEigenSolver<Matrix3d> es(cov);
+    const Vector3d ev = es.eigenvalues().cwiseMax(0.0);
+    if (!(std::sqrt(ev[0]) > 0.01 * std::sqrt(ev[2]))) {
+      r.error =
+          "points lie on a plane (the sensor turned about one axis only): the ellipsoid is not "
+          "determined; rotate the sensor through many attitudes";
+      return r;
+    }
+  }
+  std::vector<char> use(x.size(), 1);
+
+  if (opts.method == EllipsoidMethod::kDorveaux) {
+    Matrix3d At;
+    Vector3d Bt;
+    const int iters = std::clamp(opts.dorveaux_iterations, 1, 10000);
+    if (!dorveaux(x, iters, At, Bt) || std::abs(At.determinant()) < 1e-300) {
+      r.error = "Dorveaux iteration diverged (degenerate data)";
+      return r;
+    }
+    r.cal.A = At;
+    r.cal.b = -At.fullPivLu().solve(Bt);
+    r.iterations = iters;
+    r.model = "full";
+    double radius = opts.field_radius > 0.0 ? opts.field_radius : 0.0;
+    if (radius > 0.0) {
+      r.cal.A *= radius;  // Dorveaux maps onto the unit sphere
+    } else {
+      scale_to_radius(r.cal, radius);
+    }
+    r.field_radius = radius;
+    // Condition of the same data geometry under the full model, for the report.
+    const Matrix3d A_n = r.cal.A * n.scale;
+    r.condition = full_condition(n, A_n, (r.cal.b - n.centre) / n.scale, use);
+    finish_report(r, x, use);
+    r.ok = r.cal.A.allFinite() && r.cal.b.allFinite();
+    if (!r.ok) r.error = "Dorveaux iteration gave a non-finite result";
+    return r;
+  }
+
+  Matrix3d A_n;
+  Vector3d b_n;
+  const bool alg_ok = li_griffiths(n.p, A_n, b_n);
+  if (opts.method == EllipsoidMethod::kAlgebraic) {
+    if (!alg_ok) {
+      r.error =
+          "the algebraic fit found no ellipsoid (the points are too noisy or cover too small a "
+          "part of the sphere); try the default method `best`";
+      return r;
+    }
+    r.cal = denormalise(A_n, b_n, n);
+    r.model = "full";
+    double radius = opts.field_radius;
+    scale_to_radius(r.cal, radius);
+    r.field_radius = radius;
+    r.condition = full_condition(n, A_n, b_n, use);
+    finish_report(r, x, use);
+    r.ok = true;
+    return r;
+  }
+
+  // best: geometric refinement with iterated robust rejection, full model first, then the
+  // constrained models if the data do not determine it.
+  GeoState start;
+  if (alg_ok) {
+    start = {A_n, b_n};
+  } else {
+    start = {Matrix3d::Identity(), Vector3d::Zero()};  // normalised: unit RMS radius
+  }
+  const double fixed_scale =
+      opts.field_radius > 0.0 ? 1.0 / opts.field_radius * n.scale : 0.0;  // offset model only
+  std::vector<Model> models{Model::kFull};
+  if (opts.allow_constrained) {
+    models.push_back(Model::kDiagonal);
+    models.push_back(Model::kSphere);
+  }
+  std::string why_full;
+  for (Model m : models) {
+    GeoState s = start;
+    if (m == Model::kDiagonal) s.A = Matrix3d(s.A.diagonal().asDiagonal());
+    if (m == Model::kSphere) s.A = Matrix3d::Identity() * std::cbrt(std::abs(s.A.determinant()));
+    if (!s.A.allFinite() || !(std::abs(s.A.determinant()) > 0.0)) s.A.setIdentity();
+    std::fill(use.begin(), use.end(), 1);
+    int iterations = 0;
+    std::size_t rejected = 0;
+    for (int round = 0; round <= std::max(0, opts.outlier_rounds); ++round) {
+      int it = 0;
+      s = levenberg_marquardt(m, s, n.p, use, 1.0, std::max(1, opts.max_iterations), it);
+      iterations += it;
+      if (round == opts.outlier_rounds) break;
+      // Reject |e - median| > k * 1.4826 MAD over all points; stop when nothing changes.
+      std::vector<double> e(n.p.size());
+      for (std::size_t i = 0; i < n.p.size(); ++i) e[i] = (s.A * (n.p[i] - s.b)).norm() - 1.0;
+      const double med = median(e);
+      std::vector<double> dev(e.size());
+      for (std::size_t i = 0; i < e.size(); ++i) dev[i] = std::abs(e[i] - med);
+      const double sigma = std::max(1.4826 * median(dev), 1e-9);
+      std::vector<char> next(e.size());
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < e.size(); ++i) {
+        next[i] = dev[i] <= opts.outlier_sigma * sigma;
+        kept += next[i] ? 1 : 0;
+      }
+      if (kept < kMinPoints || next == use) break;
+      use = next;
+      rejected = e.size() - kept;
+    }
+    MatX JtJ;
+    VecX Jte;
+    normal_equations(m, s, n.p, use, 1.0, JtJ, Jte);
+    const double cond = scaled_condition(JtJ);
+    const double cov = coverage_of(n.p, &use, s.A, s.b);
+    const bool determined = std::isfinite(cond) && cond <= opts.max_condition && s.A.allFinite() &&
+                            s.b.allFinite() && std::abs(s.A.determinant()) > 0.0;
+    const bool enough_cover = m != Model::kFull || cov >= opts.min_coverage_full;
+    if (!determined || !enough_cover) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s model not determined (coverage %s, condition %.3g)",
+                    model_name(m), pct(cov).c_str(), cond);
+      if (why_full.empty()) why_full = buf;
+      continue;
+    }
+    r.cal = denormalise(s.A, s.b, n);
+    r.model = model_name(m);
+    r.condition = cond;
+    r.iterations = iterations;
+    r.rejected += rejected;
+    double radius = opts.field_radius;
+    scale_to_radius(r.cal, radius);
+    r.field_radius = radius;
+    if (m == Model::kDiagonal)
+      r.warning = why_full +
+                  "; fitted per-axis scale and offset only: the cross-axis (soft-iron, "
+                  "misalignment) terms could not be determined";
+    if (m == Model::kSphere)
+      r.warning = why_full +
+                  "; fitted offset and one common scale only: per-axis scale and cross-axis "
+                  "terms could not be determined";
+    finish_report(r, x, use);
+    r.ok = true;
+    return r;
+  }
+  // Last resort with a known field radius and raw data already in its units: offset only.
+  if (opts.allow_constrained && opts.field_radius > 0.0) {
+    GeoState s{Matrix3d::Identity() * fixed_scale, start.b};
+    if (!start.b.allFinite()) s.b.setZero();
+    int it = 0;
+    std::fill(use.begin(), use.end(), 1);
+    s = levenberg_marquardt(Model::kOffset, s, n.p, use, 1.0, std::max(1, opts.max_iterations), it);
+    MatX JtJ;
+    VecX Jte;
+    normal_equations(Model::kOffset, s, n.p, use, 1.0, JtJ, Jte);
+    const double cond = scaled_condition(JtJ);
+    if (std::isfinite(cond) && cond <= opts.max_condition && s.b.allFinite()) {
+      r.cal = denormalise(s.A, s.b, n);
+      r.cal.A = Matrix3d::Identity();
+      r.model = model_name(Model::kOffset);
+      r.condition = cond;
+      r.iterations = it;
+      r.field_radius = opts.field_radius;
+      r.warning = why_full +
+                  "; fitted the offset only for the given field radius: scale and soft iron "
+                  "could not be determined (A kept as identity)";
+      finish_report(r, x, use);
+      r.ok = true;
+      return r;
+    }
+  }
+  r.error = "the points cover too small a part of the sphere to determine a calibration (" +
+            why_full + "); rotate the sensor through many more attitudes";
+  return r;
+}
+
+}  // namespace ahrs::calibration
