@@ -5,6 +5,11 @@
 namespace ahrs::fusion {
 
 std::unique_ptr<AttitudeFilter> make_filter(const FusionParams& params) {
+  if (params.filter == "ahrs") {
+    AhrsParams p = params.ahrs;
+    p.use_mag = p.use_mag && params.use_mag;
+    return std::make_unique<AhrsFilter>(p);
+  }
   if (params.filter == "complementary") {
     ComplementaryParams p = params.complementary;
     p.use_mag = p.use_mag && params.use_mag;

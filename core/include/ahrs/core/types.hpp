@@ -66,6 +66,9 @@ inline constexpr std::uint32_t kMagUsed = 1u << 4;
 inline constexpr std::uint32_t kSampleSkipped = 1u << 5;  // input was invalid; state unchanged
 inline constexpr std::uint32_t kCalibrated = 1u << 6;     // a calibration was applied
 inline constexpr std::uint32_t kDegraded = 1u << 7;
+inline constexpr std::uint32_t kTimeInvalid = 1u << 8;   // dt <= 0: sample skipped
+inline constexpr std::uint32_t kAccelIgnored = 1u << 9;  // accel zero/absent: no tilt correction
+inline constexpr std::uint32_t kNewMagField = 1u << 10;  // a new magnetic reference was accepted
 }  // namespace attitude_flags
 
 struct AttitudeRecord {

@@ -47,6 +47,10 @@ class ComplementaryFilter final : public AttitudeFilter {
   void update(const ImuSample& sample) override;
   AttitudeRecord estimate() const override;
   void reset() override;
+  FilterState save_state() const override { return {"complementary", {}}; }
+  void restore_state(const FilterState&) override {}
+  Vec3 gyro_bias_rad_s() const override { return {}; }
+  void set_gyro_bias_rad_s(const Vec3&) override {}
 
   const Quat& q_earth_from_body() const { return q_; }
 

@@ -3,19 +3,22 @@
 #include <memory>
 #include <string>
 
+#include "ahrs/fusion/ahrs_filter.hpp"
 #include "ahrs/fusion/complementary.hpp"
 
 namespace ahrs::fusion {
 
 struct FusionParams {
-  std::string filter = "complementary";
+  std::string filter = "ahrs";
   bool use_mag = true;  // 9D (true) or 6D (false), applied to whichever filter runs
+  AhrsParams ahrs;
   ComplementaryParams complementary;
 
   template <class V>
   void visit(V& v) {
-    v("filter", filter, "attitude filter", config::Choices{{"complementary"}});
+    v("filter", filter, "attitude filter", config::Choices{{"ahrs", "complementary"}});
     v("use_mag", use_mag, "use the magnetometer (9D); false runs 6D");
+    v("ahrs", ahrs, "default filter (VQF-style) parameters");
     v("complementary", complementary, "complementary filter parameters");
   }
 };

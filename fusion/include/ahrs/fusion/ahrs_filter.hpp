@@ -1,0 +1,231 @@
+#pragma once
+// The project's default filter ("ahrs"): a VQF-style attitude filter (D. Laidig and T. Seel,
+// "VQF: Highly accurate IMU orientation estimation with bias estimation and magnetic disturbance
+// rejection", Information Fusion 91, 2023), written from the paper for variable time steps.
+//   q_earth_from_body = q_heading(delta) * q_incl * q_gyro
+//   q_gyro:  exact strapdown integration  q_gyro <- q_gyro * exp((w - b) dt / 2)
+//   q_incl:  accel rotated by q_gyro into the near-inertial frame, low-passed there (2nd-order
+//            Butterworth, tau_acc_s), then q_incl rotates that filtered "up" onto earth up
+//   delta:   heading offset about earth up only, first-order towards the mag heading (tau_mag_s)
+//            so the magnetometer never tilts roll/pitch
+//   b:       gyro bias, a 3-state Kalman filter fed by rest detection (low-passed gyro at rest)
+//            and, in motion, by the inclination correction rate (gated, clipped); in 9D also by
+//            the heading correction rate while the field is undisturbed (vertical bias)
+//   magnetic disturbance: field norm and dip compared with a learned reference; disturbed
+//            samples are ignored for up to mag_max_rejection_s; a new stable field is accepted
+//            after mag_new_time_s of motion
+//   taps: accel samples far from the low-passed specific force are left out of the low-pass.
+#include "ahrs/fusion/filter.hpp"
+#include "ahrs/fusion/filter_util.hpp"
+
+namespace ahrs::fusion {
+
+struct AhrsParams {
+  // Inclination: time constant of the accel low-pass in the near-inertial frame [s].
+  // Raising it trusts the gyro longer (less sensitive to linear acceleration, slower to correct).
+  double tau_acc_s = 3.0;
+  // Heading: time constant of the magnetometer heading correction [s]. Raising it smooths
+  // heading and suffers less from short disturbances, but follows a drifting gyro less.
+  double tau_mag_s = 9.0;
+  bool use_mag = true;
+
+  // Gyro bias estimation.
+  bool rest_bias_estimation = true;
+  bool motion_bias_estimation = true;
+  // A priori bias uncertainty [deg/s]; raising it learns the first bias faster.
+  double bias_sigma_init_dps = 0.5;
+  // Time for the bias uncertainty to grow by 0.1 deg/s [s]; raising it assumes a steadier bias.
+  double bias_forgetting_time_s = 100.0;
+  // Bias estimates (and single corrections) are clipped to +-this [deg/s].
+  double bias_clip_dps = 2.0;
+  // Steady-state bias uncertainty while moving [deg/s]; raising it trusts motion updates less.
+  double bias_sigma_motion_dps = 0.1;
+  // Forgetting of the vertical bias in motion relative to the horizontal ones (6D: barely
+  // observable); raising it lets the inclination corrections move the vertical bias faster.
+  double bias_vertical_forgetting_factor = 1e-4;
+  // Steady-state bias uncertainty at rest [deg/s]; raising it learns more slowly at rest.
+  double bias_sigma_rest_dps = 0.03;
+  // 9D: steady-state uncertainty of the vertical bias from heading corrections [deg/s]
+  // (0 disables); raising it makes the magnetometer move the bias less.
+  double bias_sigma_mag_dps = 0.2;
+
+  // Rest detection: all conditions held for rest_min_s.
+  double rest_min_s = 1.5;           // raising it needs longer stillness before bias learning
+  double rest_filter_tau_s = 0.5;    // low-pass of gyro and accel for the rest test [s]
+  double rest_th_gyro_dps = 2.0;     // max gyro deviation from its low-pass [deg/s]
+  double rest_th_acc_m_s2 = 0.5;     // max accel deviation from its low-pass [m/s^2]
+
+  // Taps: an accel sample whose specific force differs from the low-passed one by more than this
+  // is left out of the inclination low-pass [m/s^2] (0 disables). Raising it rejects fewer.
+  double acc_reject_m_s2 = 0.0;
+
+  // Magnetic disturbance detection.
+  bool mag_disturbance_rejection = true;
+  double mag_current_tau_s = 0.05;      // low-pass of the current norm and dip [s]
+  double mag_ref_tau_s = 20.0;          // adaptation of the reference norm and dip [s]
+  double mag_norm_th = 0.1;             // allowed relative norm deviation (0.1 = 10 %)
+  double mag_dip_th_deg = 10.0;         // allowed dip deviation [deg]
+  double mag_new_time_s = 20.0;         // stable new field needed to accept it [s]
+  double mag_new_first_time_s = 5.0;    // same, for the first field after start [s]
+  double mag_new_min_gyro_dps = 20.0;   // only motion at least this fast counts for acceptance
+  double mag_min_undisturbed_s = 0.5;   // undisturbed time before the mag is trusted again [s]
+  double mag_max_rejection_s = 60.0;    // longest full rejection, then reduced gain [s]
+  double mag_rejection_factor = 2.0;    // gain divisor after max rejection; recovery speed
+
+  // Gaps: a step longer than this is not integrated (the attitude is held) [s].
+  double max_dt_s = 1.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("tau_acc_s", tau_acc_s,
+      "inclination low-pass time constant [s]; raising it trusts the gyro longer",
+      config::Range{0.05, 1000.0});
+    v("tau_mag_s", tau_mag_s,
+      "heading correction time constant [s]; raising it smooths heading, follows drift less",
+      config::Range{0.05, 1000.0});
+    v("use_mag", use_mag, "use the magnetometer for heading (false: 6D)");
+    v("rest_bias_estimation", rest_bias_estimation, "learn the gyro bias at rest");
+    v("motion_bias_estimation", motion_bias_estimation, "learn the gyro bias in motion");
+    v("bias_sigma_init_dps", bias_sigma_init_dps,
+      "initial bias uncertainty [deg/s]; raising it learns the first bias faster",
+      config::Range{0.0, 100.0});
+    v("bias_forgetting_time_s", bias_forgetting_time_s,
+      "time for the bias uncertainty to grow by 0.1 deg/s [s]; raising it assumes a steadier bias",
+      config::Range{0.1, 1e6});
+    v("bias_clip_dps", bias_clip_dps, "largest bias estimate [deg/s]", config::Range{0.0, 100.0});
+    v("bias_sigma_motion_dps", bias_sigma_motion_dps,
+      "bias uncertainty in motion [deg/s]; raising it trusts motion updates less",
+      config::Range{1e-4, 100.0});
+    v("bias_vertical_forgetting_factor", bias_vertical_forgetting_factor,
+      "vertical/horizontal bias learning ratio in motion; raising it learns vertical bias faster",
+      config::Range{1e-10, 1.0});
+    v("bias_sigma_rest_dps", bias_sigma_rest_dps,
+      "bias uncertainty at rest [deg/s]; raising it learns more slowly at rest",
+      config::Range{1e-4, 100.0});
+    v("bias_sigma_mag_dps", bias_sigma_mag_dps,
+      "9D vertical-bias uncertainty from heading corrections [deg/s], 0 = off; raising it "
+      "makes the magnetometer move the bias less",
+      config::Range{0.0, 100.0});
+    v("rest_min_s", rest_min_s, "stillness needed before rest is detected [s]",
+      config::Range{0.0, 100.0});
+    v("rest_filter_tau_s", rest_filter_tau_s, "low-pass of the rest detector [s]",
+      config::Range{0.01, 100.0});
+    v("rest_th_gyro_dps", rest_th_gyro_dps,
+      "rest: largest gyro deviation [deg/s]; raising it detects rest in more motion",
+      config::Range{0.0, 100.0});
+    v("rest_th_acc_m_s2", rest_th_acc_m_s2,
+      "rest: largest accel deviation [m/s^2]; raising it detects rest in more motion",
+      config::Range{0.0, 100.0});
+    v("acc_reject_m_s2", acc_reject_m_s2,
+      "accel samples this far from the low-pass are left out (taps) [m/s^2], 0 = off",
+      config::Range{0.0, 1000.0});
+    v("mag_disturbance_rejection", mag_disturbance_rejection,
+      "detect and ignore magnetic disturbances (field norm and dip)");
+    v("mag_current_tau_s", mag_current_tau_s, "low-pass of the current field norm/dip [s]",
+      config::Range{0.0, 100.0});
+    v("mag_ref_tau_s", mag_ref_tau_s, "adaptation time of the reference field [s]",
+      config::Range{0.01, 1e5});
+    v("mag_norm_th", mag_norm_th,
+      "allowed relative field-norm deviation; raising it rejects fewer disturbances",
+      config::Range{0.0, 10.0});
+    v("mag_dip_th_deg", mag_dip_th_deg,
+      "allowed dip deviation [deg]; raising it rejects fewer disturbances",
+      config::Range{0.0, 180.0});
+    v("mag_new_time_s", mag_new_time_s, "stable new field needed before it is accepted [s]",
+      config::Range{0.0, 1e5});
+    v("mag_new_first_time_s", mag_new_first_time_s,
+      "same for the first field after start [s]", config::Range{0.0, 1e5});
+    v("mag_new_min_gyro_dps", mag_new_min_gyro_dps,
+      "only motion this fast counts towards accepting a new field [deg/s]",
+      config::Range{0.0, 1e4});
+    v("mag_min_undisturbed_s", mag_min_undisturbed_s,
+      "undisturbed time before the mag is used again [s]", config::Range{0.0, 1e4});
+    v("mag_max_rejection_s", mag_max_rejection_s,
+      "longest full rejection of a disturbed field [s]; then the gain is reduced",
+      config::Range{0.0, 1e5});
+    v("mag_rejection_factor", mag_rejection_factor,
+      "heading gain divisor after the longest rejection, also the recovery speed",
+      config::Range{1.0, 1e4});
+    v("max_dt_s", max_dt_s, "longest time step integrated; longer gaps hold the attitude [s]",
+      config::Range{1e-4, 1e4});
+  }
+};
+
+class AhrsFilter final : public AttitudeFilter {
+ public:
+  // Everything the filter remembers (trivially copyable: saved and restored as bytes).
+  struct State {
+    // Quaternions in Eigen's storage order (x, y, z, w), viewed with Eigen::Map<Quat>.
+    std::array<double, 4> q_gyro_from_body_xyzw{0, 0, 0, 1};    // integrated gyro
+    std::array<double, 4> q_earth6_from_gyro_xyzw{0, 0, 0, 1};  // inclination correction
+    double delta_rad = 0.0;  // heading offset: earth from earth6, about up
+    Vec3 bias_rad_s{};
+    std::array<double, 9> bias_p_dps2{};  // bias covariance, column-major [(deg/s)^2]
+
+    detail::LowPass2<3> acc_lp;       // specific force in the near-inertial frame
+    detail::LowPass2<9> motion_r_lp;  // R(q_earth6_from_body), low-passed like acc_lp
+    detail::LowPass2<2> motion_b_lp;  // (R b)_xy, low-passed like acc_lp
+    detail::LowPass2<3> rest_gyro_lp;
+    detail::LowPass2<3> rest_acc_lp;
+    double rest_s = 0.0;
+    bool rest = false;
+
+    detail::LowPass2<2> mag_norm_dip_lp;
+    double mag_ref_norm_uT = 0.0, mag_ref_dip_rad = 0.0;
+    double mag_candidate_norm_uT = -1.0, mag_candidate_dip_rad = 0.0, mag_candidate_s = 0.0;
+    double mag_undisturbed_s = 0.0, mag_reject_s = 0.0;
+    bool mag_disturbed = true;
+    double k_mag_init = 1.0;
+    double last_mag_error_rad = 0.0;
+
+    // Heuristic 1-sigma uncertainty of inclination and heading [rad].
+    double sigma_incl_rad = detail::kPi / 2, sigma_heading_rad = detail::kPi;
+
+    TimeNs last_t_ns = 0, last_mag_t_ns = 0;
+    bool have_t = false, have_mag_t = false;
+    std::uint32_t flags = attitude_flags::kInitialising;
+    TimeNs out_t_ns = 0;
+  };
+
+  explicit AhrsFilter(const AhrsParams& params = {});
+  std::string_view name() const override { return "ahrs"; }
+  void update(const ImuSample& sample) override;
+  AttitudeRecord estimate() const override;
+  void reset() override;
+  FilterState save_state() const override { return pack_state("ahrs", s_); }
+  void restore_state(const FilterState& state) override;
+  Vec3 gyro_bias_rad_s() const override { return s_.bias_rad_s; }
+  void set_gyro_bias_rad_s(const Vec3& bias_body_rad_s) override {
+    s_.bias_rad_s = bias_body_rad_s;
+  }
+
+  const State& state() const { return s_; }
+  void set_state(const State& state) { s_ = state; }
+  const AhrsParams& params() const { return p_; }
+
+  // Earth (ENU) from body; the 6D one has no magnetometer heading.
+  Quat q_earth_from_body() const;
+  Quat q_earth6_from_body() const;
+
+ private:
+  void update_gyro(const Eigen::Vector3d& gyro_body_rad_s, double dt_s);
+  void update_accel(const Eigen::Vector3d& acc_body_m_s2, double dt_s);
+  void update_mag(const Eigen::Vector3d& mag_body_uT, double dt_s);
+  void set_coefficients(double dt_s);
+  void set_mag_coefficients(double dt_s);
+
+  // Coefficients derived from the parameters and the current sample periods (VQF "coeffs").
+  struct Coefficients {
+    detail::Butter2 acc, rest;
+    double bias_v_dps2 = 0.0;  // bias variance growth per accel sample
+    double bias_motion_w = 0.0, bias_vertical_w = 0.0, bias_rest_w = 0.0;
+    detail::Butter2 mag_current;
+    double k_mag = 0.0, k_mag_ref = 0.0, bias_mag_w = 0.0, bias_v_mag_dps2 = 0.0;
+  };
+
+  AhrsParams p_;
+  Coefficients c_;
+  State s_;
+};
+
+}  // namespace ahrs::fusion

@@ -1,0 +1,136 @@
+#pragma once
+// Building blocks shared by the filters (internal): input guards, time steps, first- and
+// second-order low-pass filters whose coefficients follow the actual sample period.
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "ahrs/core/frames.hpp"
+#include "ahrs/core/types.hpp"
+
+namespace ahrs::fusion::detail {
+
+inline constexpr double kPi = std::numbers::pi;
+inline constexpr double kDegToRad = kPi / 180.0;
+inline constexpr double kGravity_m_s2 = 9.80665;
+
+inline bool finite3(const Vec3& v) {
+  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+inline bool zero3(const Vec3& v) {
+  return v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0;
+}
+inline double wrap_pi(double a) {
+  if (a > kPi) return a - 2.0 * kPi;
+  if (a < -kPi) return a + 2.0 * kPi;
+  return a;
+}
+
+// Gain of a first-order low-pass y += k (x - y) with time constant tau: k = 1 - exp(-dt / tau).
+inline double gain_from_tau(double tau_s, double dt_s) {
+  if (tau_s < 0.0) return 0.0;
+  if (tau_s == 0.0) return 1.0;
+  return 1.0 - std::exp(-dt_s / tau_s);
+}
+
+// q <- q * exp(w dt / 2): exact integration of a constant body rate over dt.
+template <class Q>
+void integrate_gyro(Q&& q_earth_from_body, const Eigen::Vector3d& w_body_rad_s, double dt_s) {
+  const double rate = w_body_rad_s.norm();
+  if (rate <= 1e-300) return;
+  const double half = 0.5 * rate * dt_s;
+  const double s = std::sin(half) / rate;
+  const Quat dq(std::cos(half), s * w_body_rad_s.x(), s * w_body_rad_s.y(),
+                s * w_body_rad_s.z());
+  q_earth_from_body = q_earth_from_body * dq;
+  q_earth_from_body.normalize();
+}
+
+// Rotation taking the unit vector v to earth up (0, 0, 1) by the shortest path; for v exactly
+// down (antiparallel) the rotation is 180 deg about earth x.
+inline Quat tilt_to_up(const Eigen::Vector3d& v_unit) {
+  const double qw = std::sqrt(std::max(0.0, (v_unit.z() + 1.0) * 0.5));
+  if (qw > 1e-6) return Quat(qw, 0.5 * v_unit.y() / qw, -0.5 * v_unit.x() / qw, 0.0);
+  return Quat(0.0, 1.0, 0.0, 0.0);
+}
+
+// Second-order Butterworth low-pass with cutoff fc = sqrt(2) / (2 pi tau), so its step response's
+// non-oscillating part has time constant tau (Laidig and Seel 2023, VQF).
+struct Butter2 {
+  double b0 = 0, b1 = 0, b2 = 0, a1 = 0, a2 = 0;
+  double dt_s = 0;  // the sample period these coefficients are for
+};
+
+inline Butter2 butter2(double tau_s, double dt_s) {
+  const double fc = (std::numbers::sqrt2 / (2.0 * kPi)) / tau_s;
+  const double c = std::tan(kPi * fc * dt_s);
+  const double d = c * c + std::numbers::sqrt2 * c + 1.0;
+  Butter2 f;
+  f.b0 = c * c / d;
+  f.b1 = 2.0 * f.b0;
+  f.b2 = f.b0;
+  f.a1 = 2.0 * (c * c - 1.0) / d;
+  f.a2 = (1.0 - std::numbers::sqrt2 * c + c * c) / d;
+  f.dt_s = dt_s;
+  return f;
+}
+
+// True when coefficients made for `have_dt_s` should be recomputed for `dt_s` (0.1 % off).
+inline bool needs_update(double have_dt_s, double dt_s) {
+  return std::abs(dt_s - have_dt_s) > 1e-3 * dt_s;
+}
+
+// N-channel state of the Butterworth above (direct form II transposed). Before it runs, it
+// averages its input for tau seconds and then starts in steady state at that average, so one
+// noisy first sample does not decide the start.
+template <int N>
+struct LowPass2 {
+  std::array<double, 2 * N> z{};
+  std::array<double, N> sum{};
+  std::array<double, N> y{};  // last output
+  double warmup_s = 0.0;
+  bool running = false;
+
+  void reset() { *this = LowPass2{}; }
+
+  const std::array<double, N>& step(const double* x, const Butter2& c, double tau_s,
+                                    double dt_s) {
+    if (!running) {
+      warmup_s += dt_s;
+      for (int i = 0; i < N; ++i) sum[i] += x[i] * dt_s;
+      const double inv = 1.0 / warmup_s;
+      for (int i = 0; i < N; ++i) y[i] = sum[i] * inv;
+      if (warmup_s >= tau_s) {
+        for (int i = 0; i < N; ++i) {
+          z[2 * i] = y[i] * (1.0 - c.b0);
+          z[2 * i + 1] = y[i] * (c.b2 - c.a2);
+        }
+        running = true;
+      }
+      return y;
+    }
+    for (int i = 0; i < N; ++i) {
+      const double out = c.b0 * x[i] + z[2 * i];
+      z[2 * i] = c.b1 * x[i] - c.a1 * out + z[2 * i + 1];
+      z[2 * i + 1] = c.b2 * x[i] - c.a2 * out;
+      y[i] = out;
+    }
+    return y;
+  }
+
+  // New coefficients (another sample period): shift the state so that a steady input keeps a
+  // steady output.
+  void adapt(const Butter2& from, const Butter2& to) {
+    if (!running) return;
+    for (int i = 0; i < N; ++i) {
+      z[2 * i] += (from.b0 - to.b0) * y[i];
+      z[2 * i + 1] += ((to.b2 - to.a2) - (from.b2 - from.a2)) * y[i];
+    }
+  }
+};
+
+}  // namespace ahrs::fusion::detail

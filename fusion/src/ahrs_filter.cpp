@@ -1,0 +1,332 @@
+#include "ahrs/fusion/ahrs_filter.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ahrs::fusion {
+
+using namespace detail;
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+namespace {
+
+using QuatMap = Eigen::Map<Quat>;
+using ConstQuatMap = Eigen::Map<const Quat>;
+
+double sq(double x) { return x * x; }
+
+}  // namespace
+
+AhrsFilter::AhrsFilter(const AhrsParams& params) : p_(params) { reset(); }
+
+void AhrsFilter::reset() {
+  s_ = State{};
+  const double p0 = sq(p_.bias_sigma_init_dps);
+  Eigen::Map<Matrix3d>(s_.bias_p_dps2.data()) = Matrix3d::Identity() * p0;
+  // Start as if the longest rejection were over: without a learned reference the mag is used
+  // with reduced gain (VQF).
+  s_.mag_reject_s = p_.mag_max_rejection_s;
+  c_ = Coefficients{};
+}
+
+void AhrsFilter::restore_state(const FilterState& state) {
+  s_ = unpack_state<State>("ahrs", state);
+  s_.have_t = false;  // the next sample starts a new time base
+  s_.have_mag_t = false;
+}
+
+Quat AhrsFilter::q_earth6_from_body() const {
+  return ConstQuatMap(s_.q_earth6_from_gyro_xyzw.data()) *
+         ConstQuatMap(s_.q_gyro_from_body_xyzw.data());
+}
+
+Quat AhrsFilter::q_earth_from_body() const {
+  const Quat q6 = q_earth6_from_body();
+  const double h = 0.5 * s_.delta_rad;
+  // q_earth_from_body = Rz(delta) * q_earth6_from_body
+  return Quat(std::cos(h), 0.0, 0.0, std::sin(h)) * q6;
+}
+
+void AhrsFilter::set_coefficients(double dt_s) {
+  const Butter2 acc = butter2(p_.tau_acc_s, dt_s);
+  const Butter2 rest = butter2(p_.rest_filter_tau_s, dt_s);
+  if (c_.acc.dt_s > 0.0) {
+    s_.acc_lp.adapt(c_.acc, acc);
+    s_.motion_r_lp.adapt(c_.acc, acc);
+    s_.motion_b_lp.adapt(c_.acc, acc);
+    s_.rest_gyro_lp.adapt(c_.rest, rest);
+    s_.rest_acc_lp.adapt(c_.rest, rest);
+  }
+  c_.acc = acc;
+  c_.rest = rest;
+  // Bias Kalman filter: the variance grows by (0.1 deg/s)^2 per forgetting time; measurement
+  // noise chosen so that the steady-state variance is sigma^2 (VQF eq. 30).
+  c_.bias_v_dps2 = sq(0.1) * dt_s / p_.bias_forgetting_time_s;
+  const double p_motion = sq(p_.bias_sigma_motion_dps);
+  c_.bias_motion_w = sq(p_motion) / c_.bias_v_dps2 + p_motion;
+  c_.bias_vertical_w = c_.bias_motion_w / std::max(p_.bias_vertical_forgetting_factor, 1e-10);
+  const double p_rest = sq(p_.bias_sigma_rest_dps);
+  c_.bias_rest_w = sq(p_rest) / c_.bias_v_dps2 + p_rest;
+}
+
+void AhrsFilter::set_mag_coefficients(double dt_s) {
+  const Butter2 current = butter2(std::max(p_.mag_current_tau_s, 1e-6), dt_s);
+  if (c_.mag_current.dt_s > 0.0) s_.mag_norm_dip_lp.adapt(c_.mag_current, current);
+  c_.mag_current = current;
+  c_.k_mag = gain_from_tau(p_.tau_mag_s, dt_s);
+  c_.k_mag_ref = gain_from_tau(p_.mag_ref_tau_s, dt_s);
+}
+
+void AhrsFilter::update(const ImuSample& s) {
+  using namespace sample_flags;
+  namespace af = attitude_flags;
+  s_.flags &= ~(af::kSampleSkipped | af::kTimeInvalid | af::kAccelRejected | af::kAccelIgnored |
+                af::kMagUsed | af::kNewMagField | af::kDegraded);
+  const bool bad = s.has(kInvalid) || (s.has(kHasGyro) && !finite3(s.gyro_rad_s)) ||
+                   (s.has(kHasAccel) && !finite3(s.accel_m_s2));
+  if (bad) {
+    s_.flags |= af::kSampleSkipped;
+    return;
+  }
+  if (s_.have_t && s.t_ns <= s_.last_t_ns) {
+    s_.flags |= af::kSampleSkipped | af::kTimeInvalid;
+    return;
+  }
+  const double dt_s = s_.have_t ? seconds_from_ns(s.t_ns - s_.last_t_ns) : 0.0;
+  s_.have_t = true;
+  s_.last_t_ns = s.t_ns;
+  s_.out_t_ns = s.t_ns;
+  if (dt_s <= 0.0 || dt_s > p_.max_dt_s) {  // first sample or a gap: only the clock is set
+    s_.have_mag_t = false;
+    return;
+  }
+  if (needs_update(c_.acc.dt_s, dt_s)) set_coefficients(dt_s);
+
+  if (s.has(kHasGyro)) update_gyro(eig(s.gyro_rad_s), dt_s);
+  if (s.has(kGyroSaturated)) s_.flags |= af::kDegraded;
+
+  if (s.has(kHasAccel) && !zero3(s.accel_m_s2)) {
+    update_accel(eig(s.accel_m_s2), dt_s);
+  } else {
+    s_.flags |= af::kAccelIgnored;
+  }
+
+  if (p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) && finite3(s.mag_uT) &&
+      !zero3(s.mag_uT)) {
+    double dt_mag_s = s_.have_mag_t ? seconds_from_ns(s.t_ns - s_.last_mag_t_ns) : dt_s;
+    if (dt_mag_s > p_.max_dt_s) dt_mag_s = dt_s;
+    s_.have_mag_t = true;
+    s_.last_mag_t_ns = s.t_ns;
+    if (needs_update(c_.mag_current.dt_s, dt_mag_s)) set_mag_coefficients(dt_mag_s);
+    update_mag(eig(s.mag_uT), dt_mag_s);
+    s_.flags |= af::kMagUsed;
+  }
+
+  const bool starting = !s_.acc_lp.running || (p_.use_mag && s_.k_mag_init != 0.0);
+  s_.flags = (s_.flags & ~(af::kInitialising | af::kRest | af::kMagDisturbed)) |
+             (starting ? af::kInitialising : 0u) | (s_.rest ? af::kRest : 0u) |
+             (p_.use_mag && s_.mag_disturbed ? af::kMagDisturbed : 0u);
+}
+
+void AhrsFilter::update_gyro(const Vector3d& gyro_body_rad_s, double dt_s) {
+  // Rest detection, gyro part: deviation from the low-passed rate, and a low-passed rate no
+  // larger than a plausible bias.
+  if (p_.rest_bias_estimation || p_.mag_disturbance_rejection) {
+    const auto& lp = s_.rest_gyro_lp.step(gyro_body_rad_s.data(), c_.rest, p_.rest_filter_tau_s,
+                                          dt_s);
+    const Vector3d lp_v(lp[0], lp[1], lp[2]);
+    const double clip = p_.bias_clip_dps * kDegToRad;
+    if ((gyro_body_rad_s - lp_v).squaredNorm() >= sq(p_.rest_th_gyro_dps * kDegToRad) ||
+        lp_v.cwiseAbs().maxCoeff() > clip) {
+      s_.rest_s = 0.0;
+      s_.rest = false;
+    }
+  }
+  // Strapdown integration: q_gyro <- q_gyro * exp((w - b) dt / 2)
+  QuatMap q_gyro(s_.q_gyro_from_body_xyzw.data());
+  integrate_gyro(q_gyro, gyro_body_rad_s - eig(s_.bias_rad_s), dt_s);
+  // Uncertainty: the bias uncertainty integrates into both angles.
+  const double p_max = std::max({s_.bias_p_dps2[0], s_.bias_p_dps2[4], s_.bias_p_dps2[8]});
+  const double drift = std::sqrt(p_max) * kDegToRad * dt_s;
+  s_.sigma_incl_rad = std::min(s_.sigma_incl_rad + drift, kPi / 2);
+  s_.sigma_heading_rad = std::min(s_.sigma_heading_rad + drift, kPi);
+}
+
+void AhrsFilter::update_accel(const Vector3d& acc_body_m_s2, double dt_s) {
+  // Rest detection, accel part.
+  if (p_.rest_bias_estimation) {
+    const auto& lp =
+        s_.rest_acc_lp.step(acc_body_m_s2.data(), c_.rest, p_.rest_filter_tau_s, dt_s);
+    if ((acc_body_m_s2 - Vector3d(lp[0], lp[1], lp[2])).squaredNorm() >=
+        sq(p_.rest_th_acc_m_s2)) {
+      s_.rest_s = 0.0;
+      s_.rest = false;
+    } else {
+      s_.rest_s += dt_s;
+      if (s_.rest_s >= p_.rest_min_s) s_.rest = true;
+    }
+  }
+
+  // Specific force in the near-inertial frame, low-passed there: a_lp = LP(q_gyro * a).
+  const ConstQuatMap q_gyro(s_.q_gyro_from_body_xyzw.data());
+  const Vector3d acc_gyro = q_gyro * acc_body_m_s2;
+  const auto& lp_prev = s_.acc_lp.y;
+  const bool tap = p_.acc_reject_m_s2 > 0.0 && s_.acc_lp.running &&
+                   (acc_gyro - Vector3d(lp_prev[0], lp_prev[1], lp_prev[2])).squaredNorm() >
+                       sq(p_.acc_reject_m_s2);
+  if (tap) {
+    s_.flags |= attitude_flags::kAccelRejected;
+  } else {
+    s_.acc_lp.step(acc_gyro.data(), c_.acc, p_.tau_acc_s, dt_s);
+  }
+  const auto& lp = s_.acc_lp.y;
+
+  // Inclination correction: rotate the filtered "up", seen in the earth6 frame, onto earth up.
+  QuatMap q_incl(s_.q_earth6_from_gyro_xyzw.data());
+  Vector3d acc_earth6 = q_incl * Vector3d(lp[0], lp[1], lp[2]);
+  const double acc_norm = acc_earth6.norm();
+  if (!(acc_norm > 1e-9)) return;
+  acc_earth6 /= acc_norm;
+  q_incl = tilt_to_up(acc_earth6) * q_incl;
+  q_incl.normalize();
+  s_.sigma_incl_rad += (dt_s / p_.tau_acc_s) * (0.5 * kDegToRad - s_.sigma_incl_rad);
+  if (!s_.acc_lp.running) s_.sigma_incl_rad = std::min(s_.sigma_incl_rad, 5.0 * kDegToRad);
+
+  if (!p_.motion_bias_estimation && !p_.rest_bias_estimation) return;
+
+  // Gyro bias: Kalman filter on b with measurement y = H b + v.
+  //   rest:   y = LP(gyro), H = I
+  //   motion: y = correction rate (x, y) of the inclination step, H = LP(R(q_earth6_from_body))
+  //           with the low-pass of R b subtracted (VQF eq. 27-29)
+  Eigen::Map<Vector3d> bias(s_.bias_rad_s.data());
+  Eigen::Map<Matrix3d> p(s_.bias_p_dps2.data());
+  const Matrix3d r = (q_incl * q_gyro).toRotationMatrix();
+  const Eigen::Vector2d rb_xy = (r * bias).head<2>();
+  const auto& r_lp_a = s_.motion_r_lp.step(r.data(), c_.acc, p_.tau_acc_s, dt_s);
+  const auto& rb_lp = s_.motion_b_lp.step(rb_xy.data(), c_.acc, p_.tau_acc_s, dt_s);
+  const Eigen::Map<const Matrix3d> r_lp(r_lp_a.data());
+
+  Matrix3d h;
+  Vector3d e, w;
+  bool measure = true;
+  if (s_.rest && p_.rest_bias_estimation) {
+    const auto& g = s_.rest_gyro_lp.y;
+    e = Vector3d(g[0], g[1], g[2]) - bias;
+    h.setIdentity();
+    w.setConstant(c_.bias_rest_w);
+  } else if (p_.motion_bias_estimation) {
+    const Vector3d rb = r_lp * bias;
+    e = Vector3d(-acc_earth6.y() / dt_s + rb_lp[0] - rb.x(),
+                 acc_earth6.x() / dt_s + rb_lp[1] - rb.y(), -rb.z());
+    h = r_lp;
+    w = Vector3d(c_.bias_motion_w, c_.bias_motion_w, c_.bias_vertical_w);
+  } else {
+    measure = false;
+  }
+  // P <- P + V (the variance grows also without measurements, up to its initial value)
+  const double p0 = sq(p_.bias_sigma_init_dps);
+  for (int i = 0; i < 3; ++i)
+    if (p(i, i) < p0) p(i, i) += c_.bias_v_dps2;
+  if (!measure) return;
+  const double clip = p_.bias_clip_dps * kDegToRad;
+  e = e.cwiseMax(-clip).cwiseMin(clip);
+  // K = P H^T (W + H P H^T)^-1,  b <- b + K e,  P <- P - K H P
+  const Matrix3d pht = p * h.transpose();
+  Matrix3d s_mat = h * pht;
+  s_mat.diagonal() += w;
+  const Matrix3d k = pht * s_mat.inverse();
+  bias += k * e;
+  p -= k * (h * p);
+  bias = bias.cwiseMax(-clip).cwiseMin(clip);
+}
+
+void AhrsFilter::update_mag(const Vector3d& mag_body_uT, double dt_s) {
+  const Vector3d mag_earth6 = q_earth6_from_body() * mag_body_uT;
+
+  if (p_.mag_disturbance_rejection) {
+    // Current norm and dip (positive downwards), lightly low-passed.
+    const double norm = mag_earth6.norm();
+    double nd[2] = {norm, -std::asin(std::clamp(mag_earth6.z() / norm, -1.0, 1.0))};
+    if (p_.mag_current_tau_s > 0.0) {
+      const auto& y = s_.mag_norm_dip_lp.step(nd, c_.mag_current, p_.mag_current_tau_s, dt_s);
+      nd[0] = y[0];
+      nd[1] = y[1];
+    }
+    const double dip_th = p_.mag_dip_th_deg * kDegToRad;
+    // Disturbed: norm or dip off the learned reference.
+    if (std::abs(nd[0] - s_.mag_ref_norm_uT) < p_.mag_norm_th * s_.mag_ref_norm_uT &&
+        std::abs(nd[1] - s_.mag_ref_dip_rad) < dip_th) {
+      s_.mag_undisturbed_s += dt_s;
+      if (s_.mag_undisturbed_s >= p_.mag_min_undisturbed_s) {
+        s_.mag_disturbed = false;
+        s_.mag_ref_norm_uT += c_.k_mag_ref * (nd[0] - s_.mag_ref_norm_uT);
+        s_.mag_ref_dip_rad += c_.k_mag_ref * (nd[1] - s_.mag_ref_dip_rad);
+      }
+    } else {
+      s_.mag_undisturbed_s = 0.0;
+      s_.mag_disturbed = true;
+    }
+    // A new field that stays stable during enough motion becomes the reference.
+    if (std::abs(nd[0] - s_.mag_candidate_norm_uT) < p_.mag_norm_th * s_.mag_candidate_norm_uT &&
+        std::abs(nd[1] - s_.mag_candidate_dip_rad) < dip_th) {
+      const auto& g = s_.rest_gyro_lp.y;
+      if (sq(g[0]) + sq(g[1]) + sq(g[2]) >= sq(p_.mag_new_min_gyro_dps * kDegToRad))
+        s_.mag_candidate_s += dt_s;
+      s_.mag_candidate_norm_uT += c_.k_mag_ref * (nd[0] - s_.mag_candidate_norm_uT);
+      s_.mag_candidate_dip_rad += c_.k_mag_ref * (nd[1] - s_.mag_candidate_dip_rad);
+      if (s_.mag_disturbed &&
+          (s_.mag_candidate_s >= p_.mag_new_time_s ||
+           (s_.mag_ref_norm_uT == 0.0 && s_.mag_candidate_s >= p_.mag_new_first_time_s))) {
+        s_.mag_ref_norm_uT = s_.mag_candidate_norm_uT;
+        s_.mag_ref_dip_rad = s_.mag_candidate_dip_rad;
+        s_.mag_disturbed = false;
+        s_.mag_undisturbed_s = p_.mag_min_undisturbed_s;
+        s_.flags |= attitude_flags::kNewMagField;
+      }
+    } else {
+      s_.mag_candidate_s = 0.0;
+      s_.mag_candidate_norm_uT = nd[0];
+      s_.mag_candidate_dip_rad = nd[1];
+    }
+  }
+
+  // Heading disagreement: the horizontal field should point north (+y in ENU).
+  const double err = wrap_pi(std::atan2(mag_earth6.x(), mag_earth6.y()) - s_.delta_rad);
+  s_.last_mag_error_rad = err;
+  double k = c_.k_mag;
+  if (p_.mag_disturbance_rejection) {
+    if (s_.mag_disturbed) {
+      if (s_.mag_reject_s <= p_.mag_max_rejection_s) {
+        s_.mag_reject_s += dt_s;
+        k = 0.0;
+      } else {
+        k /= p_.mag_rejection_factor;
+      }
+    } else {
+      s_.mag_reject_s = std::max(s_.mag_reject_s - p_.mag_rejection_factor * dt_s, 0.0);
+    }
+  }
+  // Fast start: gain at least 1/N for the N-th mag sample, until that falls below dt / tau.
+  if (s_.k_mag_init != 0.0) {
+    k = std::max(k, s_.k_mag_init);
+    s_.k_mag_init = s_.k_mag_init / (s_.k_mag_init + 1.0);
+    if (s_.k_mag_init * p_.tau_mag_s < dt_s) s_.k_mag_init = 0.0;
+  }
+  // delta <- delta + k * err (first-order filter about earth up)
+  s_.delta_rad = wrap_pi(s_.delta_rad + k * err);
+  if (k > 0.0) s_.sigma_heading_rad += k * (1.0 * kDegToRad - s_.sigma_heading_rad);
+}
+
+AttitudeRecord AhrsFilter::estimate() const {
+  AttitudeRecord r;
+  r.t_ns = s_.out_t_ns;
+  const Quat q = p_.use_mag ? q_earth_from_body() : q_earth6_from_body();
+  r.q_wxyz = wxyz_from_quat(canonical(q));
+  r.gyro_bias_rad_s = s_.bias_rad_s;
+  r.uncertainty_rad = std::hypot(s_.sigma_incl_rad, s_.sigma_heading_rad);
+  r.flags = s_.flags;
+  return r;
+}
+
+}  // namespace ahrs::fusion
