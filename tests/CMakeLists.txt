@@ -21,7 +21,10 @@ function(ahrs_test area)
   add_executable(test_${area} ${srcs})
   target_link_libraries(test_${area} PRIVATE ${T_LIBS} ahrs_test_support GTest::gtest_main
     ahrs_warnings)
-  add_dependencies(test_${area} ahrs)
+  # Library-level areas do not need the program; the others run it through run_ahrs().
+  if(NOT area MATCHES "^(core|drivers|fusion|calibration)$")
+    add_dependencies(test_${area} ahrs)
+  endif()
   gtest_discover_tests(test_${area}
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     PROPERTIES LABELS "${area};${T_LABELS}"

@@ -11,7 +11,7 @@ std::string default_config_yaml() {
   return config::to_commented_yaml(
       AppConfig{},
       "# ahrs configuration (the embedded default; `ahrs config --defaults` prints it).\n"
-      "# Units: time s, angles deg, rates deg/s, mag uT, accel m/s^2.\n");
+      "# Units: time s, angles deg, rates deg/s, mag uT, accel m/s^2.\n\n");
 }
 
 }  // namespace ahrs::app

@@ -55,8 +55,9 @@ Quat canonical(const Quat& q) {
 }
 
 double angle_between(const Quat& a, const Quat& b) {
-  const double d = std::abs(a.normalized().dot(b.normalized()));
-  return 2.0 * std::acos(std::min(1.0, d));
+  // 2 atan2(|v|, |w|) of the relative rotation: accurate for small angles too (acos is not).
+  const Quat d = a.normalized().conjugate() * b.normalized();
+  return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
 Quat quat_from_rotation_vector(const Eigen::Vector3d& rotvec) {

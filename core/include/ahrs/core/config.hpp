@@ -200,7 +200,8 @@ class YamlWriter {
       text += " [range " + (std::isfinite(r.min) ? format_double(r.min) : std::string("-inf")) +
               " .. " + (std::isfinite(r.max) ? format_double(r.max) : std::string("inf")) + "]";
     }
-    out_ << '\n';
+    if (written_) out_ << '\n';  // a blank line between fields, none after a section header
+    written_ = true;
     line("# " + text);
   }
   void line(const std::string& s) {
@@ -229,6 +230,7 @@ class YamlWriter {
   }
 
   int indent_;
+  bool written_ = false;
   std::ostringstream out_;
 };
 
