@@ -76,6 +76,9 @@ void AhrsFilter::set_mag_coefficients(double dt_s) {
   c_.mag_current = current;
   c_.k_mag = gain_from_tau(p_.tau_mag_s, dt_s);
   c_.k_mag_ref = gain_from_tau(p_.mag_ref_tau_s, dt_s);
+  c_.bias_v_mag_dps2 = sq(0.1) * dt_s / p_.bias_forgetting_time_s;
+  const double p_mag = sq(p_.bias_sigma_mag_dps);
+  c_.bias_mag_w = p_mag > 0.0 ? sq(p_mag) / c_.bias_v_mag_dps2 + p_mag : -1.0;
 }
 
 void AhrsFilter::update(const ImuSample& s) {
@@ -243,6 +246,15 @@ void AhrsFilter::update_accel(const Vector3d& acc_body_m_s2, double dt_s) {
 
 void AhrsFilter::update_mag(const Vector3d& mag_body_uT, double dt_s) {
   const Vector3d mag_earth6 = q_earth6_from_body() * mag_body_uT;
+  // Not the earth field at all: no heading information, no reference learning.
+  const double mag_norm_uT = mag_earth6.norm();
+  if (mag_norm_uT < p_.mag_earth_min_uT || mag_norm_uT > p_.mag_earth_max_uT) {
+    s_.mag_disturbed = true;
+    s_.mag_undisturbed_s = 0.0;
+    s_.mag_candidate_s = 0.0;
+    s_.mag_candidate_norm_uT = -1.0;
+    return;
+  }
 
   if (p_.mag_disturbance_rejection) {
     // Current norm and dip (positive downwards), lightly low-passed.
@@ -315,6 +327,38 @@ void AhrsFilter::update_mag(const Vector3d& mag_body_uT, double dt_s) {
   }
   // delta <- delta + k * err (first-order filter about earth up)
   s_.delta_rad = wrap_pi(s_.delta_rad + k * err);
+
+  // 9D vertical bias: the heading correction rate c = k err / dt cancels the heading drift of
+  // the 6D attitude, c ~ -LP((R (b_true - b)))_up, with LP the first-order response of the
+  // heading loop; so y = LP(R b)_up - c measures LP(R)_up b_true (as VQF eq. 27 for inclination).
+  if (c_.bias_mag_w > 0.0) {
+    const Matrix3d r = q_earth6_from_body().toRotationMatrix();
+    Eigen::Map<Vector3d> bias(s_.bias_rad_s.data());
+    const Vector3d r_up = r.row(2).transpose();
+    const double rb_up = r_up.dot(bias);
+    const double kl = c_.k_mag;
+    Eigen::Map<Vector3d> r_lp(s_.mag_r_lp.data());
+    if (!s_.mag_lp_started) {
+      r_lp = r_up;
+      s_.mag_rb_lp = rb_up;
+      s_.mag_lp_started = true;
+    } else {
+      r_lp += kl * (r_up - r_lp);
+      s_.mag_rb_lp += kl * (rb_up - s_.mag_rb_lp);
+    }
+    const bool usable = !s_.rest && !s_.mag_disturbed && s_.mag_reject_s == 0.0 &&
+                        s_.k_mag_init == 0.0 && k == c_.k_mag;
+    if (usable) {
+      const double clip = p_.bias_clip_dps * kDegToRad;
+      const double e = std::clamp(s_.mag_rb_lp - k * err / dt_s - r_lp.dot(bias), -clip, clip);
+      Eigen::Map<Matrix3d> p(s_.bias_p_dps2.data());
+      const Vector3d pht = p * r_lp;
+      const Vector3d kg = pht / (r_lp.dot(pht) + c_.bias_mag_w);
+      bias += kg * e;
+      p -= kg * pht.transpose();
+      bias = bias.cwiseMax(-clip).cwiseMin(clip);
+    }
+  }
   if (k > 0.0) s_.sigma_heading_rad += k * (1.0 * kDegToRad - s_.sigma_heading_rad);
 }
 

@@ -47,7 +47,7 @@ struct AhrsParams {
   double bias_sigma_rest_dps = 0.03;
   // 9D: steady-state uncertainty of the vertical bias from heading corrections [deg/s]
   // (0 disables); raising it makes the magnetometer move the bias less.
-  double bias_sigma_mag_dps = 0.2;
+  double bias_sigma_mag_dps = 0.0;
 
   // Rest detection: all conditions held for rest_min_s.
   double rest_min_s = 1.5;           // raising it needs longer stillness before bias learning
@@ -71,6 +71,11 @@ struct AhrsParams {
   double mag_min_undisturbed_s = 0.5;   // undisturbed time before the mag is trusted again [s]
   double mag_max_rejection_s = 60.0;    // longest full rejection, then reduced gain [s]
   double mag_rejection_factor = 2.0;    // gain divisor after max rejection; recovery speed
+  // Range of the geomagnetic field's magnitude on Earth (WMM: about 22 to 67 uT) [uT]. A field
+  // outside it cannot be the earth field (a magnet, a wrong calibration) and is never used for
+  // heading. Widening it lets more disturbed fields through; 0 and a huge max disable the test.
+  double mag_earth_min_uT = 20.0;
+  double mag_earth_max_uT = 70.0;
 
   // Gaps: a step longer than this is not integrated (the attitude is held) [s].
   double max_dt_s = 1.0;
@@ -146,6 +151,12 @@ struct AhrsParams {
     v("mag_rejection_factor", mag_rejection_factor,
       "heading gain divisor after the longest rejection, also the recovery speed",
       config::Range{1.0, 1e4});
+    v("mag_earth_min_uT", mag_earth_min_uT,
+      "weakest field accepted as the earth field [uT]; lowering it lets more disturbances in",
+      config::Range{0.0, 1e6});
+    v("mag_earth_max_uT", mag_earth_max_uT,
+      "strongest field accepted as the earth field [uT]; raising it lets more disturbances in",
+      config::Range{0.0, 1e6});
     v("max_dt_s", max_dt_s, "longest time step integrated; longer gaps hold the attitude [s]",
       config::Range{1e-4, 1e4});
   }
@@ -177,6 +188,9 @@ class AhrsFilter final : public AttitudeFilter {
     bool mag_disturbed = true;
     double k_mag_init = 1.0;
     double last_mag_error_rad = 0.0;
+    std::array<double, 3> mag_r_lp{};  // LP of the earth-up row of R(q_earth6_from_body)
+    double mag_rb_lp = 0.0;            // LP of (R b)_up
+    bool mag_lp_started = false;
 
     // Heuristic 1-sigma uncertainty of inclination and heading [rad].
     double sigma_incl_rad = detail::kPi / 2, sigma_heading_rad = detail::kPi;
