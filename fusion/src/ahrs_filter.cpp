@@ -146,6 +146,7 @@ void AhrsFilter::update_gyro(const Vector3d& gyro_body_rad_s, double dt_s) {
       s_.rest = false;
     }
   }
+  s_.gyro_ms_rad2_s2 += (dt_s / p_.tau_acc_s) * (gyro_body_rad_s.squaredNorm() - s_.gyro_ms_rad2_s2);
   // Strapdown integration: q_gyro <- q_gyro * exp((w - b) dt / 2)
   QuatMap q_gyro(s_.q_gyro_from_body_xyzw.data());
   integrate_gyro(q_gyro, gyro_body_rad_s - eig(s_.bias_rad_s), dt_s);
@@ -223,7 +224,9 @@ void AhrsFilter::update_accel(const Vector3d& acc_body_m_s2, double dt_s) {
     e = Vector3d(-acc_earth6.y() / dt_s + rb_lp[0] - rb.x(),
                  acc_earth6.x() / dt_s + rb_lp[1] - rb.y(), -rb.z());
     h = r_lp;
-    w = Vector3d(c_.bias_motion_w, c_.bias_motion_w, c_.bias_vertical_w);
+    const double scale_dps = p_.bias_motion_scale_error * std::sqrt(s_.gyro_ms_rad2_s2) / kDegToRad;
+    w = Vector3d(c_.bias_motion_w, c_.bias_motion_w, c_.bias_vertical_w) *
+        (1.0 + sq(scale_dps / p_.bias_sigma_motion_dps));
   } else {
     measure = false;
   }

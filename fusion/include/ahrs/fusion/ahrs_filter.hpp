@@ -43,6 +43,11 @@ struct AhrsParams {
   // Forgetting of the vertical bias in motion relative to the horizontal ones (6D: barely
   // observable); raising it lets the inclination corrections move the vertical bias faster.
   double bias_vertical_forgetting_factor = 1e-4;
+  // Gyro scale-factor and misalignment uncertainty (fraction of the rate). In motion the
+  // inclination corrections also contain this error times the rate, so motion updates are
+  // de-weighted by 1 + (scale * rms rate / bias_sigma_motion)^2; 0 learns at any rate. Raising it
+  // restricts learning in motion to slower movements.
+  double bias_motion_scale_error = 0.005;
   // Steady-state bias uncertainty at rest [deg/s]; raising it learns more slowly at rest.
   double bias_sigma_rest_dps = 0.03;
   // 9D: steady-state uncertainty of the vertical bias from heading corrections [deg/s]
@@ -104,6 +109,10 @@ struct AhrsParams {
     v("bias_vertical_forgetting_factor", bias_vertical_forgetting_factor,
       "vertical/horizontal bias learning ratio in motion; raising it learns vertical bias faster",
       config::Range{1e-10, 1.0});
+    v("bias_motion_scale_error", bias_motion_scale_error,
+      "gyro scale/misalignment uncertainty (fraction); raising it learns bias in motion only "
+      "when moving slowly",
+      config::Range{0.0, 1.0});
     v("bias_sigma_rest_dps", bias_sigma_rest_dps,
       "bias uncertainty at rest [deg/s]; raising it learns more slowly at rest",
       config::Range{1e-4, 100.0});
@@ -179,6 +188,7 @@ class AhrsFilter final : public AttitudeFilter {
     detail::LowPass2<3> rest_gyro_lp;
     detail::LowPass2<3> rest_acc_lp;
     double rest_s = 0.0;
+    double gyro_ms_rad2_s2 = 0.0;  // mean square rate, low-passed with tau_acc_s
     bool rest = false;
 
     detail::LowPass2<2> mag_norm_dip_lp;
