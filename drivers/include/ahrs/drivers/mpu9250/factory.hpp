@@ -9,6 +9,16 @@
 
 namespace ahrs::drivers {
 
+namespace mpu9250 {
+class RegisterBus;
+struct EmulatorOptions;
+// The bus of params.bus: I2cDevBus, SpidevBus or a Mpu9250Emulator (then fed by
+// params.emulator). Throws ahrs::Error naming the device if it cannot be opened.
+std::unique_ptr<RegisterBus> open_bus(const Mpu9250Params& params);
+EmulatorOptions emulator_options(const Mpu9250Params& params);
+}  // namespace mpu9250
+
+// With bus: emulator the samples also carry the emulator's truth (kHasTruth).
 std::unique_ptr<SampleSource> make_mpu9250_source(const Mpu9250Params& params);
 
 }  // namespace ahrs::drivers

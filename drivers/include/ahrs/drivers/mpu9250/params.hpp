@@ -28,18 +28,18 @@ struct Mpu9250EmulatorParams {
 struct Mpu9250Params {
   std::string bus = "i2c";  // i2c | spi | emulator
   std::string device = "/dev/i2c-1";
-  int i2c_address = 0x68;                  // AD0 low: 0x68, AD0 high: 0x69
-  double spi_config_clock_hz = 1.0e6;      // datasheet: all registers at <= 1 MHz
-  double spi_data_clock_hz = 10.0e6;       // datasheet: sensor/interrupt registers <= 20 MHz
-  std::string gyro_range_dps = "2000";     // 250 | 500 | 1000 | 2000
-  std::string accel_range_g = "16";        // 2 | 4 | 8 | 16
-  std::string gyro_dlpf_hz = "184";        // DLPF_CFG bandwidth
-  std::string accel_dlpf_hz = "218";       // A_DLPFCFG bandwidth
-  double rate_hz = 1000.0;                 // output data rate = 1 kHz / (1 + SMPLRT_DIV)
-  std::string read_mode = "fifo";          // fifo | data_ready
-  std::string mag = "auto";                // auto | master | bypass | off
-  std::string mag_rate_hz = "100";         // AK8963 continuous mode 2 (100) or 1 (8)
-  double room_temp_offset_lsb = 0.0;       // RoomTemp_Offset of the temperature formula
+  int i2c_address = 0x68;               // AD0 low: 0x68, AD0 high: 0x69
+  double spi_config_clock_hz = 1.0e6;   // datasheet: all registers at <= 1 MHz
+  double spi_data_clock_hz = 10.0e6;    // datasheet: sensor/interrupt registers <= 20 MHz
+  std::string gyro_range_dps = "2000";  // 250 | 500 | 1000 | 2000
+  std::string accel_range_g = "16";     // 2 | 4 | 8 | 16
+  std::string gyro_dlpf_hz = "184";     // DLPF_CFG bandwidth
+  std::string accel_dlpf_hz = "218";    // A_DLPFCFG bandwidth
+  double rate_hz = 1000.0;              // output data rate = 1 kHz / (1 + SMPLRT_DIV)
+  std::string read_mode = "fifo";       // fifo | data_ready
+  std::string mag = "auto";             // auto | master | bypass | off
+  std::string mag_rate_hz = "100";      // AK8963 continuous mode 2 (100) or 1 (8)
+  double room_temp_offset_lsb = 0.0;    // RoomTemp_Offset of the temperature formula
   double temp_sensitivity_lsb_per_c = 333.87;
   int retries = 3;                // extra attempts of a NACKed / timed-out transfer
   int reinit_after_failures = 5;  // consecutive failed reads before re-initialising
@@ -85,10 +85,10 @@ struct Mpu9250Params {
       config::Choices{{"auto", "master", "bypass", "off"}});
     v("mag_rate_hz", mag_rate_hz, "AK8963 continuous measurement rate [Hz] (mode 2 / mode 1)",
       config::Choices{{"100", "8"}});
-    v("room_temp_offset_lsb", room_temp_offset_lsb,
-      "RoomTemp_Offset: TEMP_OUT at 21 degC [LSB]", config::Range{-32768.0, 32767.0});
-    v("temp_sensitivity_lsb_per_c", temp_sensitivity_lsb_per_c,
-      "Temp_Sensitivity [LSB/degC]", config::Range{1.0, 10000.0});
+    v("room_temp_offset_lsb", room_temp_offset_lsb, "RoomTemp_Offset: TEMP_OUT at 21 degC [LSB]",
+      config::Range{-32768.0, 32767.0});
+    v("temp_sensitivity_lsb_per_c", temp_sensitivity_lsb_per_c, "Temp_Sensitivity [LSB/degC]",
+      config::Range{1.0, 10000.0});
     v("retries", retries, "extra attempts of a NACKed or timed-out transfer",
       config::Range{0, 100});
     v("reinit_after_failures", reinit_after_failures,
@@ -97,8 +97,8 @@ struct Mpu9250Params {
     v("max_reinit_attempts", max_reinit_attempts,
       "consecutive failed re-initialisations before the driver gives up with an error",
       config::Range{1, 1000000});
-    v("data_timeout_s", data_timeout_s,
-      "no new sample for this long counts as a failed read [s]", config::Range{0.005, 10.0});
+    v("data_timeout_s", data_timeout_s, "no new sample for this long counts as a failed read [s]",
+      config::Range{0.005, 10.0});
     v("emulator", emulator, "register-level emulator (bus: emulator)");
   }
 };
