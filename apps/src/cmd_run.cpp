@@ -1,155 +1,212 @@
-// ahrs run: live attitude from a source (simulated IMU by default, or a replayed log), paced
-// in real time, printing the attitude a few times a second and, with ground truth, the error.
-#include <cmath>
-#include <numbers>
-#include <thread>
+// ahrs run: the live pipeline (pipeline.hpp) from the simulated IMU, a replayed log or the
+// MPU9250: driver, fusion and publisher threads (inline with --speed max), background refits,
+// recording of the raw samples, the learned state saved at shutdown.
+#include <csignal>
+#include <filesystem>
 
 #include <spdlog/spdlog.h>
 
-#include "ahrs/drivers/sim_imu.hpp"
+#include "ahrs/drivers/dds/dds.hpp"
 #include "commands.hpp"
 #include "json_out.hpp"
+#include "pipeline.hpp"
 #include "runner.hpp"
 
 namespace ahrs::app {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+extern "C" void on_stop_signal(int) {
+  stop_flag().store(true);
+}
 
-// A source of samples: the simulated IMU or a log.
-class Source {
- public:
-  explicit Source(const AppConfig& cfg, const RawOptions& raw) {
-    if (cfg.run.driver == "sim") {
-      sim_ = std::make_unique<drivers::SimImu>(cfg.sim);
-    } else {
-      if (cfg.run.log.empty()) throw Error("run.driver is 'replay' but run.log is empty (--log)");
-      log_ = drivers::open_log(cfg.run.log, raw.to_read_options());
-    }
+// Parses --speed: a positive number or "max" (0).
+double parse_speed(const std::string& text) {
+  if (text == "max") return 0.0;
+  double v = 0.0;
+  try {
+    std::size_t used = 0;
+    v = std::stod(text, &used);
+    if (used != text.size()) throw std::invalid_argument(text);
+  } catch (const std::exception&) {
+    throw Error("--speed: expected a number or 'max', got '" + text + "'");
   }
-  bool next(ImuSample& s) { return sim_ ? sim_->next(s) : log_->next(s); }
-
- private:
-  std::unique_ptr<drivers::SimImu> sim_;
-  std::unique_ptr<drivers::LogReader> log_;
-};
+  if (!(v > 0.0)) throw Error("--speed: must be positive or 'max', got '" + text + "'");
+  return v;
+}
 
 }  // namespace
 
+Json pipeline_stats_json(const PipelineStats& st) {
+  return Json{{"samples_in", st.samples_in},
+              {"samples_out", st.samples_out},
+              {"invalid", st.invalid},
+              {"input_drops", st.input_drops},
+              {"output_drops", st.output_drops},
+              {"mag_drops", st.mag_drops},
+              {"input_high_water", st.input_high_water},
+              {"output_high_water", st.output_high_water},
+              {"refits_attempted", st.refits_attempted},
+              {"refits_adopted", st.refits_adopted},
+              {"refits_rejected", st.refits_rejected},
+              {"calibration_id", st.calibration_id},
+              {"sensor_s", st.sensor_s},
+              {"wall_s", st.wall_s},
+              {"latency_us",
+               {{"count", st.latency_count},
+                {"p50", st.latency_p50_us},
+                {"p99", st.latency_p99_us},
+                {"max", st.latency_max_us}}}};
+}
+
+// Shared by `ahrs run` and `ahrs record`.
+struct RunOptions {
+  std::string config, driver, log, speed, calibration, filter, record, output, state;
+  double duration_s = -1.0;
+  bool no_mag = false, json = false, refit = false, no_refit = false, quiet = false;
+  RawOptions raw;
+
+  void add_to(CLI::App& cmd, bool for_record) {
+    cmd.add_option("--config", config, "configuration YAML (defaults: `ahrs config --defaults`)");
+    cmd.add_option("--driver", driver, "sample source (overrides run.driver)")
+        ->check(CLI::IsMember({"sim", "replay", "mpu9250"}));
+    cmd.add_option("--log", log, "log file for --driver replay (overrides run.log)");
+    cmd.add_option("--speed", speed,
+                   "pace: 1 live, N times faster, max as fast as possible (inline, one thread)");
+    cmd.add_option("--duration", duration_s,
+                   "stop after this much sensor time [s], 0 = at the end of the source")
+        ->check(CLI::NonNegativeNumber);
+    cmd.add_option("--calibration", calibration, "calibration YAML (overrides calibration.file)");
+    cmd.add_option("--filter", filter, "filter name (overrides fusion.filter)");
+    cmd.add_flag("--no-mag", no_mag, "6D: ignore the magnetometer");
+    if (for_record) {
+      cmd.add_option("-o,--output", record,
+                     "raw sample log to write: *.ahrslog/*.bin binary, otherwise CSV")
+          ->required();
+    } else {
+      cmd.add_option("--record", record,
+                     "also record the raw samples: *.ahrslog/*.bin binary, otherwise CSV");
+      cmd.add_option("-o,--output", output, "estimate CSV: t,w,x,y,z for every sample");
+    }
+    cmd.add_option("--state", state, "state file (overrides pipeline.state_file)");
+    cmd.add_flag("--refit", refit, "background magnetometer refits (pipeline.refit.enabled)");
+    cmd.add_flag("--no-refit", no_refit, "no background refits");
+    cmd.add_flag("--quiet", quiet, "no attitude lines on stderr");
+    cmd.add_flag("--json", json, "print a summary JSON object on stdout at the end");
+    raw.add_to(cmd);
+  }
+
+  AppConfig load() const {
+    AppConfig cfg = load_app_config(config);
+    if (!driver.empty()) cfg.run.driver = driver;
+    if (!log.empty()) cfg.run.log = log;
+    if (!log.empty() && driver.empty()) cfg.run.driver = "replay";
+    if (!speed.empty()) cfg.run.speed = parse_speed(speed);
+    if (duration_s >= 0.0) cfg.run.duration_s = duration_s;
+    if (!calibration.empty()) cfg.calibration.file = calibration;
+    if (!filter.empty()) cfg.fusion.filter = filter;
+    if (no_mag) cfg.fusion.use_mag = false;
+    if (!state.empty()) cfg.pipeline.state_file = state;
+    if (refit) cfg.pipeline.refit.enabled = true;
+    if (no_refit) cfg.pipeline.refit.enabled = false;
+    return cfg;
+  }
+};
+
+void run_pipeline_command(const RunOptions& o, const char* what) {
+  const AppConfig cfg = o.load();
+  const std::string& state_file = cfg.pipeline.state_file;
+  calibration::ImuCalibration cal;
+  if (!state_file.empty() && std::filesystem::exists(state_file)) {
+    cal = load_calibration_or_identity(state_file);
+    spdlog::info("{}: restored calibration and learned gyro bias from {}", what, state_file);
+  } else {
+    cal = load_calibration_or_identity(cfg.calibration.file);
+  }
+  auto filter = fusion::make_filter(cfg.fusion);
+  auto source = make_source(cfg, o.raw);
+  const EarthFrame frame = parse_earth_frame(cfg.output.frame);
+
+  std::vector<std::unique_ptr<OutputSink>> owned;
+  std::vector<OutputSink*> sinks;
+  auto print = std::make_unique<PrintSink>(o.quiet ? 0.0 : cfg.run.print_rate_hz, frame);
+  PrintSink* printer = print.get();
+  owned.push_back(std::move(print));
+  if (!o.output.empty()) owned.push_back(std::make_unique<EstimateFileSink>(o.output, frame, true));
+  if (cfg.dds.enabled) owned.push_back(drivers::dds::make_dds_sink(cfg.dds, frame));
+  for (auto& s : owned) sinks.push_back(s.get());
+  std::unique_ptr<RawRecorder> recorder;
+  if (!o.record.empty()) recorder = make_recorder(o.record);
+
+  PipelineOptions po;
+  po.speed = cfg.run.speed;
+  po.pace = source_is_paced(cfg.run.driver);
+  po.duration_s = cfg.run.duration_s;
+  spdlog::info("{}: driver {}, filter {} ({}), speed {}, refits {}, output {}", what,
+               cfg.run.driver, filter->name(), cfg.fusion.use_mag ? "9D" : "6D",
+               po.speed == 0.0 ? std::string("max (inline)") : fmt::format("{}x", po.speed),
+               cfg.pipeline.refit.enabled ? "on" : "off", cfg.output.frame);
+
+  stop_flag().store(false);
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  Pipeline pipeline(*source, cal, *filter, sinks, recorder.get(), cfg.pipeline, po);
+  const PipelineStats st = pipeline.run();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+
+  spdlog::info(
+      "{}: {} samples, {:.1f} s of sensor time in {:.2f} s; drops {} in / {} out; refits {} "
+      "adopted, {} rejected",
+      what, st.samples_out, st.sensor_s, st.wall_s, st.input_drops, st.output_drops,
+      st.refits_adopted, st.refits_rejected);
+  if (st.latency_count > 0)
+    spdlog::info("{}: sample-to-estimate latency p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us", what,
+                 st.latency_p50_us, st.latency_p99_us, st.latency_max_us);
+  const AttitudeRmse& rmse = printer->rmse();
+  if (rmse.count() > 0)
+    spdlog::info(
+        "attitude error against truth: rms total {:.3f} deg, heading {:.3f} deg, inclination "
+        "{:.3f} deg",
+        rmse.total_deg(), rmse.heading_deg(), rmse.inclination_deg());
+  if (!state_file.empty()) {
+    const auto final_cal = pipeline.final_calibration();
+    save_state(state_file, final_cal,
+               fmt::format("ahrs run state: calibration id {}, learned gyro bias folded into "
+                           "gyro.b",
+                           final_cal.id));
+    spdlog::info("{}: state saved to {}", what, state_file);
+  }
+  if (o.json) {
+    Json j{{"driver", cfg.run.driver},
+           {"filter", std::string(filter->name())},
+           {"samples", st.samples_out},
+           {"pipeline", pipeline_stats_json(st)}};
+    if (rmse.count() > 0) j["rmse"] = rmse_json(rmse);
+    print_json(j);
+  }
+}
+
 namespace {
 void register_run(CLI::App& app) {
-  struct Opts {
-    std::string config, driver, log, speed, calibration, filter;
-    double duration_s = -1.0;
-    bool no_mag = false, json = false;
-    RawOptions raw;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<RunOptions>();
   auto* cmd = app.add_subcommand(
-      "run", "Run the AHRS live (default: the embedded simulated IMU for run.duration_s)");
-  cmd->add_option("--config", o->config, "configuration YAML (defaults: `ahrs config --defaults`)");
-  cmd->add_option("--driver", o->driver, "sample source (overrides run.driver)")
-      ->check(CLI::IsMember({"sim", "replay"}));
-  cmd->add_option("--log", o->log, "log file for --driver replay (overrides run.log)");
-  cmd->add_option("--speed", o->speed, "pace: 1 live, N times faster, max as fast as possible");
-  cmd->add_option("--duration", o->duration_s,
-                  "stop after this much sensor time [s], 0 = at the end")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--calibration", o->calibration, "calibration YAML (overrides calibration.file)");
-  cmd->add_option("--filter", o->filter, "filter name (overrides fusion.filter)");
-  cmd->add_flag("--no-mag", o->no_mag, "6D: ignore the magnetometer");
-  cmd->add_flag("--json", o->json, "print a summary JSON object on stdout at the end");
-  o->raw.add_to(*cmd);
-  cmd->callback([o] {
-    AppConfig cfg = load_app_config(o->config);
-    if (!o->driver.empty()) cfg.run.driver = o->driver;
-    if (!o->log.empty()) cfg.run.log = o->log;
-    if (!o->log.empty() && o->driver.empty()) cfg.run.driver = "replay";
-    if (!o->speed.empty()) {
-      if (o->speed == "max") {
-        cfg.run.speed = 0.0;
-      } else {
-        try {
-          cfg.run.speed = std::stod(o->speed);
-        } catch (const std::exception&) {
-          throw Error("--speed: expected a number or 'max', got '" + o->speed + "'");
-        }
-        if (!(cfg.run.speed > 0.0)) throw Error("--speed: must be positive or 'max'");
-      }
-    }
-    if (o->duration_s >= 0.0) cfg.run.duration_s = o->duration_s;
-    if (!o->calibration.empty()) cfg.calibration.file = o->calibration;
-    if (!o->filter.empty()) cfg.fusion.filter = o->filter;
-    if (o->no_mag) cfg.fusion.use_mag = false;
+      "run", "Run the AHRS pipeline live (default: the simulated IMU for run.duration_s)");
+  o->add_to(*cmd, false);
+  cmd->callback([o] { run_pipeline_command(*o, "ahrs run"); });
+}
 
-    const auto cal = load_calibration_or_identity(cfg.calibration.file);
-    auto filter = fusion::make_filter(cfg.fusion);
-    Source source(cfg, o->raw);
-    const EarthFrame frame = parse_earth_frame(cfg.output.frame);
-    spdlog::info("ahrs run: driver {}, filter {} ({}), speed {}, output {}", cfg.run.driver,
-                 filter->name(), cfg.fusion.use_mag ? "9D" : "6D",
-                 cfg.run.speed == 0.0 ? std::string("max") : fmt::format("{}x", cfg.run.speed),
-                 cfg.output.frame);
-
-    ImuSample s;
-    AttitudeRmse rmse;
-    std::uint64_t n = 0;
-    TimeNs t_first = 0, next_print_ns = 0;
-    const TimeNs print_every_ns =
-        cfg.run.print_rate_hz > 0 ? ns_from_seconds(1.0 / cfg.run.print_rate_hz) : 0;
-    const TimeNs wall0 = monotonic_now_ns();
-    while (source.next(s)) {
-      if (n == 0) t_first = next_print_ns = s.t_ns;
-      const TimeNs t_rel = s.t_ns - t_first;
-      if (cfg.run.duration_s > 0.0 && seconds_from_ns(t_rel) > cfg.run.duration_s) break;
-      if (cfg.run.speed > 0.0) {
-        const TimeNs due = wall0 + static_cast<TimeNs>(static_cast<double>(t_rel) / cfg.run.speed);
-        const TimeNs now = monotonic_now_ns();
-        if (due > now) std::this_thread::sleep_for(std::chrono::nanoseconds(due - now));
-      }
-      const ImuSample raw = s;
-      cal.apply(s);
-      filter->update(s);
-      ++n;
-      const AttitudeRecord r = filter->estimate();
-      const Quat q_enu = quat_from_wxyz(r.q_wxyz);
-      double err_deg = std::nan("");
-      if (raw.has(sample_flags::kHasTruth)) {
-        const Quat q_true = quat_from_wxyz(raw.truth_q_wxyz);
-        rmse.add(q_enu, q_true);
-        err_deg = attitude_error(q_enu, q_true).total * kRadToDeg;
-      }
-      if (print_every_ns > 0 && s.t_ns >= next_print_ns) {
-        next_print_ns += print_every_ns;
-        const Quat q_out = frame == EarthFrame::kNed ? enu_to_ned(q_enu) : q_enu;
-        const EulerZyx e = euler_from_quat(q_out);
-        std::string line = fmt::format(
-            "t={:8.3f}s q=({:+.4f},{:+.4f},{:+.4f},{:+.4f}) roll={:+7.2f} pitch={:+7.2f} "
-            "yaw={:+7.2f} deg",
-            seconds_from_ns(t_rel), q_out.w(), q_out.x(), q_out.y(), q_out.z(),
-            e.roll_rad * kRadToDeg, e.pitch_rad * kRadToDeg, e.yaw_rad * kRadToDeg);
-        if (std::isfinite(err_deg))
-          line += fmt::format("  error={:.2f} deg (rms {:.2f})", err_deg, rmse.total_deg());
-        std::fprintf(stderr, "%s\n", line.c_str());
-      }
-    }
-    spdlog::info("ahrs run: {} samples, {:.1f} s of sensor time", n,
-                 n ? seconds_from_ns(s.t_ns - t_first) : 0.0);
-    if (rmse.count() > 0)
-      spdlog::info(
-          "attitude error against truth: rms total {:.3f} deg, heading {:.3f} deg, "
-          "inclination {:.3f} deg",
-          rmse.total_deg(), rmse.heading_deg(), rmse.inclination_deg());
-    if (o->json) {
-      Json j{{"driver", cfg.run.driver}, {"filter", std::string(filter->name())}, {"samples", n}};
-      if (rmse.count() > 0) j["rmse"] = rmse_json(rmse);
-      print_json(j);
-    }
-  });
+void register_record(CLI::App& app) {
+  auto o = std::make_shared<RunOptions>();
+  auto* cmd = app.add_subcommand(
+      "record", "Record raw samples losslessly (binary or CSV) while running the pipeline");
+  o->add_to(*cmd, true);
+  o->quiet = true;
+  cmd->callback([o] { run_pipeline_command(*o, "ahrs record"); });
 }
 
 }  // namespace
 
 AHRS_REGISTER_COMMAND(10, register_run);
+AHRS_REGISTER_COMMAND(65, register_record);
 
 }  // namespace ahrs::app

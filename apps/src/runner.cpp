@@ -1,6 +1,14 @@
 #include "runner.hpp"
 
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
 #include "ahrs/calibration/calibration_file.hpp"
+#include "ahrs/core/error.hpp"
+#include "ahrs/drivers/mpu9250/factory.hpp"
+#include "ahrs/drivers/sim_imu.hpp"
 
 namespace ahrs::app {
 
@@ -69,6 +77,54 @@ ReplayStats replay_log(drivers::LogReader& log, const calibration::ImuCalibratio
 calibration::ImuCalibration load_calibration_or_identity(const std::string& path) {
   if (path.empty()) return {};
   return calibration::load_calibration(path);
+}
+
+std::unique_ptr<drivers::SampleSource> make_source(const AppConfig& cfg, const RawOptions& raw) {
+  if (cfg.run.driver == "sim") return std::make_unique<drivers::SimImu>(cfg.sim);
+  if (cfg.run.driver == "replay") {
+    if (cfg.run.log.empty()) throw Error("run.driver is 'replay' but run.log is empty (--log)");
+    return drivers::open_log(cfg.run.log, raw.to_read_options());
+  }
+  if (cfg.run.driver == "mpu9250") return drivers::make_mpu9250_source(cfg.mpu9250);
+  throw Error("run.driver: unknown driver '" + cfg.run.driver + "'");
+}
+
+bool source_is_paced(const std::string& driver) {
+  return driver == "sim" || driver == "replay";
+}
+
+void PrintSink::on_attitude(const AttitudeRecord& a, const ImuSample& calibrated) {
+  constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+  const Quat q_enu = quat_from_wxyz(a.q_wxyz);
+  double err_deg = std::nan("");
+  if (calibrated.has(sample_flags::kHasTruth)) {
+    const Quat q_true = quat_from_wxyz(calibrated.truth_q_wxyz);
+    rmse_.add(q_enu, q_true);
+    err_deg = attitude_error(q_enu, q_true).total * kRadToDeg;
+  }
+  if (!started_) {
+    started_ = true;
+    t_first_ns_ = next_print_ns_ = a.t_ns;
+  }
+  if (rate_hz_ <= 0.0 || a.t_ns < next_print_ns_) return;
+  next_print_ns_ += ns_from_seconds(1.0 / rate_hz_);
+  const Quat q_out = frame_ == EarthFrame::kNed ? enu_to_ned(q_enu) : q_enu;
+  const EulerZyx e = euler_from_quat(q_out);
+  std::string line = fmt::format(
+      "t={:8.3f}s q=({:+.4f},{:+.4f},{:+.4f},{:+.4f}) roll={:+7.2f} pitch={:+7.2f} yaw={:+7.2f} "
+      "deg",
+      seconds_from_ns(a.t_ns - t_first_ns_), q_out.w(), q_out.x(), q_out.y(), q_out.z(),
+      e.roll_rad * kRadToDeg, e.pitch_rad * kRadToDeg, e.yaw_rad * kRadToDeg);
+  if (std::isfinite(err_deg))
+    line += fmt::format("  error={:.2f} deg (rms {:.2f})", err_deg, rmse_.total_deg());
+  std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+void EstimateFileSink::on_attitude(const AttitudeRecord& a, const ImuSample&) {
+  AttitudeRecord r = a;
+  if (frame_ == EarthFrame::kNed)
+    r.q_wxyz = wxyz_from_quat(canonical(enu_to_ned(quat_from_wxyz(r.q_wxyz))));
+  w_.write(r);
 }
 
 }  // namespace ahrs::app

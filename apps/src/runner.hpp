@@ -8,6 +8,7 @@
 
 #include "ahrs/calibration/sensor_model.hpp"
 #include "ahrs/core/attitude_error.hpp"
+#include "ahrs/core/sink.hpp"
 #include "ahrs/drivers/log_io.hpp"
 #include "ahrs/fusion/filter.hpp"
 #include "app_config.hpp"
@@ -42,5 +43,42 @@ ReplayStats replay_log(drivers::LogReader& log, const calibration::ImuCalibratio
                        EarthFrame frame);
 
 calibration::ImuCalibration load_calibration_or_identity(const std::string& path);
+
+// The sample source named by cfg.run.driver: "sim" (cfg.sim), "replay" (cfg.run.log, any
+// format open_log reads). Throws Error for a replay without a log.
+std::unique_ptr<drivers::SampleSource> make_source(const AppConfig& cfg, const RawOptions& raw);
+// True for sources that the pipeline paces itself (sim, replay); a hardware driver blocks in
+// next() until its sample is due.
+bool source_is_paced(const std::string& driver);
+
+// Sinks shared by `ahrs run` and `ahrs record` (publisher thread).
+// Prints the attitude `rate_hz` times per second of sensor time on stderr, with the error
+// against the truth when the sample carries one; keeps the RMSE.
+class PrintSink final : public OutputSink {
+ public:
+  PrintSink(double rate_hz, EarthFrame frame) : frame_(frame), rate_hz_(rate_hz) {}
+  void on_attitude(const AttitudeRecord& a, const ImuSample& calibrated) override;
+  const AttitudeRmse& rmse() const { return rmse_; }
+
+ private:
+  EarthFrame frame_;
+  double rate_hz_;
+  AttitudeRmse rmse_;
+  TimeNs t_first_ns_ = 0, next_print_ns_ = 0;
+  bool started_ = false;
+};
+
+// Writes every estimate as `t,w,x,y,z` (EstimateCsvWriter) in the output frame.
+class EstimateFileSink final : public OutputSink {
+ public:
+  EstimateFileSink(const std::string& path, EarthFrame frame, bool extended)
+      : w_(path, extended), frame_(frame) {}
+  void on_attitude(const AttitudeRecord& a, const ImuSample& calibrated) override;
+  void close() override { w_.flush(); }
+
+ private:
+  drivers::EstimateCsvWriter w_;
+  EarthFrame frame_;
+};
 
 }  // namespace ahrs::app
