@@ -29,8 +29,10 @@ AttitudeMsg attitude_msg(const AttitudeRecord& a, EarthFrame frame, TimeNs publi
   m.sensor_stamp_ns = a.t_ns;
   m.publish_stamp_ns = publish_ns;
   m.seq = a.seq;
-  m.q_wxyz = a.q_wxyz;
-  const EulerZyx e = euler_from_quat(quat_from_wxyz(a.q_wxyz));
+  const Quat q_enu = quat_from_wxyz(a.q_wxyz);
+  const Quat q = frame == EarthFrame::kNed ? enu_to_ned(q_enu) : q_enu;
+  m.q_wxyz = wxyz_from_quat(q);
+  const EulerZyx e = euler_from_quat(q);
   m.euler_rpy_rad = {e.roll_rad, e.pitch_rad, e.yaw_rad};
   m.gyro_bias_rad_s = a.gyro_bias_rad_s;
   m.uncertainty_rad = a.uncertainty_rad;
@@ -49,8 +51,7 @@ void RosMapping::fill_imu(const AttitudeRecord& a, const ImuSample& s, TimeNs st
   set_stamp(stamp_ns, out.header);
   if (out.header.frame_id != frame_id) out.header.frame_id = frame_id;
   // sensor_msgs/Imu orientation: frame_id relative to the ENU world (REP-103).
-  Quat q = quat_from_wxyz(a.q_wxyz);
-  if (records_frame == EarthFrame::kNed) q = ned_to_enu(q);
+  const Quat q = quat_from_wxyz(a.q_wxyz);
   out.orientation_xyzw = {q.x(), q.y(), q.z(), q.w()};
   // Per-axis variance bounded by the total-angle variance sigma^2 (conservative); unknown while
   // the filter initialises or reports no uncertainty.
@@ -84,8 +85,8 @@ namespace {
 
 class DdsSink final : public OutputSink {
  public:
-  DdsSink(const DdsParams& params, EarthFrame records_frame)
-      : mapping_{params.frame_id, records_frame}, frame_(records_frame) {
+  DdsSink(const DdsParams& params, EarthFrame output_frame)
+      : mapping_{params.frame_id}, frame_(output_frame) {
     if (params.frame_id.size() > 255)
       throw Error("dds.frame_id: longer than 255 characters (" +
                   std::to_string(params.frame_id.size()) + ")");
@@ -241,8 +242,8 @@ class DdsSink final : public OutputSink {
 
 }  // namespace
 
-std::unique_ptr<OutputSink> make_dds_sink(const DdsParams& params, EarthFrame records_frame) {
-  return std::make_unique<DdsSink>(params, records_frame);
+std::unique_ptr<OutputSink> make_dds_sink(const DdsParams& params, EarthFrame output_frame) {
+  return std::make_unique<DdsSink>(params, output_frame);
 }
 
 }  // namespace ahrs::drivers::dds

@@ -17,20 +17,21 @@ namespace ahrs::drivers::dds {
 // Publishes on_attitude -> ahrs/attitude + rt/imu/data (+ rt/imu/mag when the sample has mag),
 // on_calibration -> ahrs/calibration, on_status -> ahrs/status (when the pipeline does not
 // report status, the sink publishes its own 1 Hz status from what it sees).
-// `records_frame` is the earth frame of the AttitudeRecords it is given; rt/imu/data is
-// always ENU (REP-103). Throws Error when DDS cannot start (bad profiles, security files).
+// The records are ENU (as the pipeline produces them); ahrs/attitude is published in
+// `output_frame` (output.frame), rt/imu/data always in ENU (REP-103). Throws Error when DDS
+// cannot start (bad profiles, security files).
 std::unique_ptr<OutputSink> make_dds_sink(const DdsParams& params,
-                                          EarthFrame records_frame = EarthFrame::kEnu);
+                                          EarthFrame output_frame = EarthFrame::kEnu);
 
 // Maps an ImuSample + AttitudeRecord to the ROS 2 messages (exposed for tests).
 struct RosMapping {
   std::string frame_id;
-  EarthFrame records_frame = EarthFrame::kEnu;
   void fill_imu(const AttitudeRecord& attitude, const ImuSample& calibrated, TimeNs stamp_ns,
                 ImuMsg& out) const;
   void fill_mag(const ImuSample& calibrated, TimeNs stamp_ns, MagneticFieldMsg& out) const;
 };
-AttitudeMsg attitude_msg(const AttitudeRecord& attitude, EarthFrame frame, TimeNs publish_ns);
+// The ahrs/attitude message of an (ENU) record, expressed in `frame`.
+AttitudeMsg attitude_msg(const AttitudeRecord& attitude_enu, EarthFrame frame, TimeNs publish_ns);
 
 struct ReaderOptions {
   std::string participant_name = "ahrs_reader";
