@@ -1,116 +1,153 @@
 #include "ahrs/fusion/complementary.hpp"
 
+#include <algorithm>
 #include <cmath>
-#include <numbers>
+
+#include "ahrs/fusion/mahony.hpp"  // attitude_from_accel_mag
 
 namespace ahrs::fusion {
-namespace {
 
-constexpr double kG = 9.80665;
-constexpr double kDeg = std::numbers::pi / 180.0;
+using namespace detail;
+using Eigen::Vector3d;
 
-bool finite3(const Vec3& v) {
-  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
-}
-
-}  // namespace
-
-Quat attitude_from_accel_mag(const Eigen::Vector3d& accel_body, const Eigen::Vector3d* mag_body) {
-  // The rotation taking the measured "up" (accel direction) to earth up.
-  const Eigen::Vector3d up_body = accel_body.normalized();
-  Quat q = Quat::FromTwoVectors(up_body, Eigen::Vector3d::UnitZ());
-  if (mag_body && mag_body->squaredNorm() > 0.0) {
-    const Eigen::Vector3d m = q * *mag_body;
-    if (m.head<2>().squaredNorm() > 1e-12) {
-      const double dpsi = std::atan2(m.x(), m.y());
-      q = Quat(Eigen::AngleAxisd(dpsi, Eigen::Vector3d::UnitZ())) * q;
-    }
-  }
-  return q.normalized();
-}
-
-ComplementaryFilter::ComplementaryFilter(const ComplementaryParams& params) : p_(params) {}
-
-void ComplementaryFilter::reset() {
-  q_ = Quat::Identity();
-  initialised_ = false;
-  have_last_ = false;
-  flags_ = attitude_flags::kInitialising;
-}
-
-void ComplementaryFilter::initialise(const ImuSample& s) {
-  const Eigen::Vector3d a = eig(s.accel_m_s2);
-  if (a.norm() < 0.1 * kG) return;
-  Eigen::Vector3d m = eig(s.mag_uT);
-  const bool mag = p_.use_mag && s.has(sample_flags::kHasMag) && finite3(s.mag_uT);
-  q_ = attitude_from_accel_mag(a, mag ? &m : nullptr);
-  initialised_ = true;
-  t0_ns_ = s.t_ns;
+void ComplementaryFilter::restore_state(const FilterState& state) {
+  s_ = unpack_state<State>("complementary", state);
+  s_.have_t = false;
+  s_.have_mag_t = false;
 }
 
 void ComplementaryFilter::update(const ImuSample& s) {
   using namespace sample_flags;
-  flags_ &=
-      ~(attitude_flags::kSampleSkipped | attitude_flags::kAccelRejected | attitude_flags::kMagUsed);
-  const bool bad = s.has(kInvalid) || (have_last_ && s.t_ns <= last_t_ns_) ||
-                   (s.has(kHasGyro) && !finite3(s.gyro_rad_s)) ||
-                   (s.has(kHasAccel) && !finite3(s.accel_m_s2));
-  if (bad) {
-    flags_ |= attitude_flags::kSampleSkipped;
+  namespace af = attitude_flags;
+  s_.flags &= ~(af::kSampleSkipped | af::kTimeInvalid | af::kAccelRejected | af::kAccelIgnored |
+                af::kMagUsed | af::kMagDisturbed | af::kRest);
+  if (s.has(kInvalid) || (s.has(kHasGyro) && !finite3(s.gyro_rad_s)) ||
+      (s.has(kHasAccel) && !finite3(s.accel_m_s2))) {
+    s_.flags |= af::kSampleSkipped;
     return;
   }
-  out_t_ns_ = s.t_ns;
-  if (!initialised_) {
-    if (s.has(kHasAccel)) initialise(s);
-    have_last_ = true;
-    last_t_ns_ = s.t_ns;
+  if (s_.have_t && s.t_ns <= s_.last_t_ns) {
+    s_.flags |= af::kSampleSkipped | af::kTimeInvalid;
     return;
   }
-  const double dt = have_last_ ? seconds_from_ns(s.t_ns - last_t_ns_) : 0.0;
-  have_last_ = true;
-  last_t_ns_ = s.t_ns;
-  if (dt <= 0.0 || dt > 1.0) return;  // a gap longer than 1 s: keep the attitude, resume
+  const double dt_s = s_.have_t ? seconds_from_ns(s.t_ns - s_.last_t_ns) : 0.0;
+  s_.have_t = true;
+  s_.last_t_ns = s.t_ns;
+  s_.out_t_ns = s.t_ns;
 
-  if (s.has(kHasGyro)) q_ = (q_ * quat_from_rotation_vector(eig(s.gyro_rad_s) * dt)).normalized();
+  const bool has_acc = s.has(kHasAccel) && !zero3(s.accel_m_s2);
+  const bool has_mag = p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) &&
+                       finite3(s.mag_uT) && !zero3(s.mag_uT);
+  Eigen::Map<Quat> q(s_.q_earth_from_body_xyzw.data());
+  if (!s_.initialised) {
+    if (!has_acc) return;
+    const Vector3d m = eig(s.mag_uT);
+    q = attitude_from_accel_mag(eig(s.accel_m_s2), has_mag ? &m : nullptr);
+    s_.initialised = true;
+    s_.since_init_s = 0.0;
+    s_.sigma_incl_rad = 5.0 * kDegToRad;
+    if (has_mag) s_.sigma_heading_rad = 10.0 * kDegToRad;
+    return;
+  }
+  if (dt_s <= 0.0 || dt_s > p_.max_dt_s) {
+    s_.have_mag_t = false;
+    return;
+  }
+  s_.since_init_s += dt_s;
+  const bool starting = s_.since_init_s < p_.init_s;
+  const double tau_acc = starting ? std::min(p_.init_tau_s, p_.tau_acc_s) : p_.tau_acc_s;
+  const double tau_mag = starting ? std::min(p_.init_tau_s, p_.tau_mag_s) : p_.tau_mag_s;
 
-  const bool starting = seconds_from_ns(s.t_ns - t0_ns_) < p_.init_s;
-  if (!starting) flags_ &= ~attitude_flags::kInitialising;
-  const double tau_acc = starting ? p_.init_tau_s : p_.tau_acc_s;
-  const double tau_mag = starting ? p_.init_tau_s : p_.tau_mag_s;
-
-  if (s.has(kHasAccel) && !s.has(kAccelSaturated)) {
-    const Eigen::Vector3d a_body = eig(s.accel_m_s2);
-    const double norm = a_body.norm();
-    if (norm > 1e-6) {
-      const Eigen::Vector3d a_earth = q_ * (a_body / norm);
-      const Eigen::Vector3d axis = a_earth.cross(Eigen::Vector3d::UnitZ());
-      const double err = std::atan2(axis.norm(), a_earth.z());
-      const bool reject = !starting && (err > p_.acc_reject_deg * kDeg ||
-                                        std::abs(norm / kG - 1.0) > p_.acc_reject_norm);
-      if (reject) {
-        flags_ |= attitude_flags::kAccelRejected;
-      } else if (axis.norm() > 1e-12) {
-        const double k = std::min(1.0, dt / tau_acc);
-        q_ = (quat_from_rotation_vector(axis.normalized() * (k * err)) * q_).normalized();
-      }
+  // Rest: gyro and accel stay near their running means; then the gyro mean is the bias.
+  Eigen::Map<Vector3d> bias(s_.bias_rad_s.data());
+  if (s.has(kHasGyro) && has_acc) {
+    Eigen::Map<Vector3d> g_mean(s_.gyro_mean_rad_s.data()), a_mean(s_.acc_mean_m_s2.data());
+    const Vector3d g = eig(s.gyro_rad_s), a = eig(s.accel_m_s2);
+    if (!s_.rest_lp_started) {
+      g_mean = g;
+      a_mean = a;
+      s_.rest_lp_started = true;
+    }
+    const double k_rest = gain_from_tau(0.5, dt_s);
+    g_mean += k_rest * (g - g_mean);
+    a_mean += k_rest * (a - a_mean);
+    const double clip = p_.bias_clip_dps * kDegToRad;
+    const bool still = (g - g_mean).norm() < p_.rest_gyro_dps * kDegToRad &&
+                       (a - a_mean).norm() < p_.rest_acc_m_s2 && g_mean.cwiseAbs().maxCoeff() < clip;
+    s_.rest_s = still ? s_.rest_s + dt_s : 0.0;
+    if (s_.rest_s >= p_.rest_min_s) {
+      bias += gain_from_tau(p_.bias_tau_s, dt_s) * (g_mean - bias);
+      s_.flags |= af::kRest;
     }
   }
-  if (p_.use_mag && s.has(kHasMag) && finite3(s.mag_uT) && !s.has(kMagOverflow)) {
-    const Eigen::Vector3d m_earth = q_ * eig(s.mag_uT);
-    if (m_earth.head<2>().norm() > 1e-6) {
+
+  // Predict: q <- q * exp((w - b) dt / 2)
+  if (s.has(kHasGyro)) integrate_gyro(q, eig(s.gyro_rad_s) - bias, dt_s);
+  const double drift = 0.02 * kDegToRad * dt_s;  // assumed residual bias 0.02 deg/s
+  s_.sigma_incl_rad = std::min(s_.sigma_incl_rad + drift, kPi / 2);
+  s_.sigma_heading_rad = std::min(s_.sigma_heading_rad + drift, kPi);
+  if (!starting) s_.flags &= ~af::kInitialising;
+
+  // Inclination: rotate the earth-frame accel direction towards up by k * angle.
+  if (has_acc && !s.has(kAccelSaturated)) {
+    const Vector3d a_body = eig(s.accel_m_s2);
+    const double norm = a_body.norm();
+    const Vector3d a_earth = q * (a_body / norm);
+    const Vector3d axis = a_earth.cross(Vector3d::UnitZ());
+    const double axis_norm = axis.norm();
+    const double err = std::atan2(axis_norm, a_earth.z());
+    // Adaptive trust: 1 for a plausible gravity reading, falling to 0 at twice the thresholds.
+    double trust = 1.0;
+    if (!starting && s_.acc_rejected_s < p_.acc_max_reject_s) {
+      const double dev = std::abs(norm / kGravity_m_s2 - 1.0);
+      if (p_.acc_trust_norm > 0.0) trust = std::clamp(2.0 - dev / p_.acc_trust_norm, 0.0, 1.0);
+      trust *= std::clamp(2.0 - err / (p_.acc_trust_deg * kDegToRad), 0.0, 1.0);
+    }
+    if (trust <= 0.0) {
+      s_.flags |= af::kAccelRejected;
+      s_.acc_rejected_s += dt_s;
+    } else {
+      s_.acc_rejected_s = 0.0;
+      // Antiparallel (upside down): any horizontal axis will do.
+      const Vector3d unit = axis_norm > 1e-12 ? Vector3d(axis / axis_norm) : Vector3d::UnitX();
+      const double k = trust * std::min(1.0, dt_s / tau_acc);
+      q = quat_from_rotation_vector(unit * (k * err)) * q;
+      q.normalize();
+      s_.sigma_incl_rad += k * (1.0 * kDegToRad - s_.sigma_incl_rad);
+    }
+  } else {
+    s_.flags |= af::kAccelIgnored;
+  }
+
+  // Heading: rotate about earth up so that the horizontal field points north.
+  if (has_mag) {
+    double dt_mag_s = s_.have_mag_t ? seconds_from_ns(s.t_ns - s_.last_mag_t_ns) : dt_s;
+    if (dt_mag_s > p_.max_dt_s) dt_mag_s = dt_s;
+    s_.have_mag_t = true;
+    s_.last_mag_t_ns = s.t_ns;
+    const Vector3d m_earth = q * eig(s.mag_uT);
+    const double m_norm = m_earth.norm();
+    if (m_norm < p_.mag_min_uT || m_norm > p_.mag_max_uT ||
+        m_earth.head<2>().norm() < 1e-3 * m_norm) {
+      s_.flags |= af::kMagDisturbed;
+    } else {
       const double dpsi = std::atan2(m_earth.x(), m_earth.y());
-      const double k = std::min(1.0, dt / tau_mag);
-      q_ = (Quat(Eigen::AngleAxisd(k * dpsi, Eigen::Vector3d::UnitZ())) * q_).normalized();
-      flags_ |= attitude_flags::kMagUsed;
+      const double k = std::min(1.0, dt_mag_s / tau_mag);
+      q = Quat(Eigen::AngleAxisd(k * dpsi, Vector3d::UnitZ())) * q;
+      q.normalize();
+      s_.flags |= af::kMagUsed;
+      s_.sigma_heading_rad += k * (2.0 * kDegToRad - s_.sigma_heading_rad);
     }
   }
 }
 
 AttitudeRecord ComplementaryFilter::estimate() const {
   AttitudeRecord r;
-  r.t_ns = out_t_ns_;
-  r.q_wxyz = wxyz_from_quat(canonical(q_));
-  r.flags = flags_ | (initialised_ ? 0u : attitude_flags::kInitialising);
+  r.t_ns = s_.out_t_ns;
+  r.q_wxyz = wxyz_from_quat(canonical(Eigen::Map<const Quat>(s_.q_earth_from_body_xyzw.data())));
+  r.gyro_bias_rad_s = s_.bias_rad_s;
+  r.uncertainty_rad = std::hypot(s_.sigma_incl_rad, s_.sigma_heading_rad);
+  r.flags = s_.flags | (s_.initialised ? 0u : attitude_flags::kInitialising);
   return r;
 }
 

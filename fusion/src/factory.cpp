@@ -10,6 +10,11 @@ std::unique_ptr<AttitudeFilter> make_filter(const FusionParams& params) {
     p.use_mag = p.use_mag && params.use_mag;
     return std::make_unique<AhrsFilter>(p);
   }
+  if (params.filter == "mahony") {
+    MahonyParams p = params.mahony;
+    p.use_mag = p.use_mag && params.use_mag;
+    return std::make_unique<MahonyFilter>(p);
+  }
   if (params.filter == "complementary") {
     ComplementaryParams p = params.complementary;
     p.use_mag = p.use_mag && params.use_mag;

@@ -5,6 +5,7 @@
 
 #include "ahrs/fusion/ahrs_filter.hpp"
 #include "ahrs/fusion/complementary.hpp"
+#include "ahrs/fusion/mahony.hpp"
 
 namespace ahrs::fusion {
 
@@ -12,13 +13,15 @@ struct FusionParams {
   std::string filter = "ahrs";
   bool use_mag = true;  // 9D (true) or 6D (false), applied to whichever filter runs
   AhrsParams ahrs;
+  MahonyParams mahony;
   ComplementaryParams complementary;
 
   template <class V>
   void visit(V& v) {
-    v("filter", filter, "attitude filter", config::Choices{{"ahrs", "complementary"}});
+    v("filter", filter, "attitude filter", config::Choices{{"ahrs", "mahony", "complementary"}});
     v("use_mag", use_mag, "use the magnetometer (9D); false runs 6D");
     v("ahrs", ahrs, "default filter (VQF-style) parameters");
+    v("mahony", mahony, "Mahony filter parameters");
     v("complementary", complementary, "complementary filter parameters");
   }
 };

@@ -1,0 +1,145 @@
+#include "ahrs/fusion/mahony.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ahrs::fusion {
+
+using namespace detail;
+using Eigen::Vector3d;
+
+Quat attitude_from_accel_mag(const Vector3d& accel_body, const Vector3d* mag_body) {
+  // The rotation taking the measured "up" (accel direction) to earth up.
+  Quat q = tilt_to_up(accel_body.normalized());
+  if (mag_body && mag_body->squaredNorm() > 0.0) {
+    const Vector3d m = q * *mag_body;
+    if (m.head<2>().squaredNorm() > 1e-12) {
+      const double dpsi = std::atan2(m.x(), m.y());
+      q = Quat(Eigen::AngleAxisd(dpsi, Vector3d::UnitZ())) * q;
+    }
+  }
+  return q.normalized();
+}
+
+void MahonyFilter::restore_state(const FilterState& state) {
+  s_ = unpack_state<State>("mahony", state);
+  s_.have_t = false;
+  s_.have_mag_t = false;
+}
+
+void MahonyFilter::update(const ImuSample& s) {
+  using namespace sample_flags;
+  namespace af = attitude_flags;
+  s_.flags &= ~(af::kSampleSkipped | af::kTimeInvalid | af::kAccelRejected | af::kAccelIgnored |
+                af::kMagUsed | af::kMagDisturbed);
+  if (s.has(kInvalid) || (s.has(kHasGyro) && !finite3(s.gyro_rad_s)) ||
+      (s.has(kHasAccel) && !finite3(s.accel_m_s2))) {
+    s_.flags |= af::kSampleSkipped;
+    return;
+  }
+  if (s_.have_t && s.t_ns <= s_.last_t_ns) {
+    s_.flags |= af::kSampleSkipped | af::kTimeInvalid;
+    return;
+  }
+  const double dt_s = s_.have_t ? seconds_from_ns(s.t_ns - s_.last_t_ns) : 0.0;
+  s_.have_t = true;
+  s_.last_t_ns = s.t_ns;
+  s_.out_t_ns = s.t_ns;
+
+  const bool has_acc = s.has(kHasAccel) && !zero3(s.accel_m_s2);
+  const bool has_mag = p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) &&
+                       finite3(s.mag_uT) && !zero3(s.mag_uT);
+  Quat q = Eigen::Map<Quat>(s_.q_earth_from_body_xyzw.data());
+  if (!s_.initialised) {
+    if (!has_acc) return;
+    const Vector3d m = eig(s.mag_uT);
+    q = attitude_from_accel_mag(eig(s.accel_m_s2), has_mag ? &m : nullptr);
+    Eigen::Map<Quat>(s_.q_earth_from_body_xyzw.data()) = q;
+    s_.initialised = true;
+    s_.since_init_s = 0.0;
+    s_.sigma_rad = 5.0 * kDegToRad;
+    return;
+  }
+  if (dt_s <= 0.0 || dt_s > p_.max_dt_s) {
+    s_.have_mag_t = false;
+    return;
+  }
+  s_.since_init_s += dt_s;
+  const bool starting = s_.since_init_s < p_.init_s;
+  const double k_acc = 1.0 / (starting ? std::min(p_.init_tau_s, p_.tau_acc_s) : p_.tau_acc_s);
+  const double k_mag = 1.0 / (starting ? std::min(p_.init_tau_s, p_.tau_mag_s) : p_.tau_mag_s);
+
+  // Estimated earth up and north in the body frame.
+  const Quat q_body_from_earth = q.conjugate();
+  const Vector3d up_body = q_body_from_earth * Vector3d::UnitZ();
+  Vector3d w_mes_acc = Vector3d::Zero();
+  if (has_acc) {
+    const Vector3d a = eig(s.accel_m_s2);
+    const double norm = a.norm();
+    if (!starting && std::abs(norm / kGravity_m_s2 - 1.0) > p_.acc_reject_norm) {
+      s_.flags |= af::kAccelRejected;
+    } else {
+      // w_mes = a_b x up_b_est (sin of the tilt error); beyond 90 deg use the unit axis.
+      const Vector3d a_unit = a / norm;
+      w_mes_acc = a_unit.cross(up_body);
+      if (a_unit.dot(up_body) < 0.0) {
+        const double n = w_mes_acc.norm();
+        w_mes_acc = n > 1e-9 ? Vector3d(w_mes_acc / n)
+                             : Vector3d(up_body.unitOrthogonal());  // exactly upside down
+      }
+      w_mes_acc *= k_acc;
+      s_.sigma_rad += (dt_s / p_.tau_acc_s) * (1.0 * kDegToRad - s_.sigma_rad);
+    }
+  } else {
+    s_.flags |= af::kAccelIgnored;
+  }
+  Vector3d w_mes_mag = Vector3d::Zero();
+  double dt_mag_s = 0.0;
+  if (has_mag) {
+    dt_mag_s = s_.have_mag_t ? seconds_from_ns(s.t_ns - s_.last_mag_t_ns) : dt_s;
+    if (dt_mag_s > p_.max_dt_s) dt_mag_s = dt_s;
+    s_.have_mag_t = true;
+    s_.last_mag_t_ns = s.t_ns;
+    const Vector3d m = eig(s.mag_uT);
+    const double m_norm = m.norm();
+    const Vector3d m_h = m - m.dot(up_body) * up_body;  // horizontal part, body frame
+    const double m_h_norm = m_h.norm();
+    if (m_norm < p_.mag_min_uT || m_norm > p_.mag_max_uT || m_h_norm < 1e-3 * m_norm) {
+      s_.flags |= af::kMagDisturbed;
+    } else {
+      // Heading error about the estimated vertical: sin(dpsi) = ((m_h x north_b) . up_b).
+      const Vector3d north_body = q_body_from_earth * Vector3d::UnitY();
+      double sin_dpsi = (m_h / m_h_norm).cross(north_body).dot(up_body);
+      if ((m_h / m_h_norm).dot(north_body) < 0.0) sin_dpsi = sin_dpsi >= 0.0 ? 1.0 : -1.0;
+      w_mes_mag = (k_mag * sin_dpsi) * up_body;
+      s_.flags |= af::kMagUsed;
+    }
+  }
+
+  // Bias integral: b <- b - (w_mes / T_i) dt, per correction at its own rate.
+  Eigen::Map<Vector3d> bias(s_.bias_rad_s.data());
+  if (!starting) {
+    bias -= (w_mes_acc * dt_s + w_mes_mag * dt_mag_s) / p_.bias_tau_s;
+    const double clip = p_.bias_clip_dps * kDegToRad;
+    bias = bias.cwiseMax(-clip).cwiseMin(clip);
+  }
+  // q <- q * exp((w - b + w_mes) dt / 2)
+  const Vector3d w = s.has(kHasGyro) ? Vector3d(eig(s.gyro_rad_s) - bias) : Vector3d::Zero();
+  const Vector3d rotvec = (w + w_mes_acc) * dt_s + w_mes_mag * dt_mag_s;
+  integrate_gyro(q, rotvec / dt_s, dt_s);
+  Eigen::Map<Quat>(s_.q_earth_from_body_xyzw.data()) = q;
+  s_.sigma_rad = std::min(s_.sigma_rad + 0.01 * kDegToRad * dt_s, kPi);
+  if (!starting) s_.flags &= ~af::kInitialising;
+}
+
+AttitudeRecord MahonyFilter::estimate() const {
+  AttitudeRecord r;
+  r.t_ns = s_.out_t_ns;
+  r.q_wxyz = wxyz_from_quat(canonical(Eigen::Map<const Quat>(s_.q_earth_from_body_xyzw.data())));
+  r.gyro_bias_rad_s = s_.bias_rad_s;
+  r.uncertainty_rad = s_.sigma_rad;
+  r.flags = s_.flags | (s_.initialised ? 0u : attitude_flags::kInitialising);
+  return r;
+}
+
+}  // namespace ahrs::fusion
