@@ -6,6 +6,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.ccache}"
+# Relative paths in the cache key, so a fresh clone elsewhere reuses earlier compilations.
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1 CCACHE_MAXSIZE="${CCACHE_MAXSIZE:-5G}"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
@@ -30,11 +32,12 @@ ctest --test-dir build-asan --output-on-failure -j "$jobs" --timeout 900
 step "build (thread sanitizer, pipeline tests)"
 cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS="-O1" \
   -DAHRS_SANITIZE=thread -DAHRS_BUILD_BENCHMARKS=OFF >/dev/null
-cmake --build build-tsan -j "$jobs"
-step "tests (thread sanitizer, label pipeline)"
-if ctest --test-dir build-tsan -N -L pipeline | grep -q "Total Tests: 0"; then
-  echo "no pipeline tests yet" >&2
-else
+# Only the pipeline tests run under TSan, so only their executable is built.
+if cmake --build build-tsan --target help | grep -q '^test_pipeline:'; then
+  cmake --build build-tsan -j "$jobs" --target test_pipeline ahrs
+  step "tests (thread sanitizer, label pipeline)"
   ctest --test-dir build-tsan --output-on-failure -j "$jobs" --timeout 900 -L pipeline
+else
+  echo "no pipeline tests" >&2
 fi
 echo "== all test stages passed ==" >&2
