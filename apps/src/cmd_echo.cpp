@@ -23,7 +23,9 @@ namespace dds = drivers::dds;
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 std::atomic<bool> g_stop{false};
-extern "C" void on_stop_signal(int) { g_stop = true; }
+void echo_on_signal(int) {
+  g_stop = true;
+}
 
 template <std::size_t N>
 Json arr(const std::array<double, N>& a) {
@@ -59,15 +61,14 @@ Json to_json(const dds::AnyMsg& any, TimeNs receive_ns) {
                       {"earth_frame", m.earth_frame == 1 ? "ned" : "enu"}};
         } else if constexpr (std::is_same_v<T, dds::ImuMsg>) {
           const auto& q = m.orientation_xyzw;
-          return Json{
-              {"topic", dds::kTopicImu},
-              {"header", header_json(m.header)},
-              {"orientation", {{"x", q[0]}, {"y", q[1]}, {"z", q[2]}, {"w", q[3]}}},
-              {"orientation_covariance", arr(m.orientation_covariance)},
-              {"angular_velocity", arr(m.angular_velocity)},
-              {"angular_velocity_covariance", arr(m.angular_velocity_covariance)},
-              {"linear_acceleration", arr(m.linear_acceleration)},
-              {"linear_acceleration_covariance", arr(m.linear_acceleration_covariance)}};
+          return Json{{"topic", dds::kTopicImu},
+                      {"header", header_json(m.header)},
+                      {"orientation", {{"x", q[0]}, {"y", q[1]}, {"z", q[2]}, {"w", q[3]}}},
+                      {"orientation_covariance", arr(m.orientation_covariance)},
+                      {"angular_velocity", arr(m.angular_velocity)},
+                      {"angular_velocity_covariance", arr(m.angular_velocity_covariance)},
+                      {"linear_acceleration", arr(m.linear_acceleration)},
+                      {"linear_acceleration_covariance", arr(m.linear_acceleration_covariance)}};
         } else if constexpr (std::is_same_v<T, dds::MagneticFieldMsg>) {
           return Json{{"topic", dds::kTopicMag},
                       {"header", header_json(m.header)},
@@ -131,8 +132,8 @@ std::string to_text(const dds::AnyMsg& any) {
           return fmt::format(
               "imu {}.{:09d} frame={} q_xyzw=({:+.4f},{:+.4f},{:+.4f},{:+.4f}) "
               "gyro=({:+.4f},{:+.4f},{:+.4f}) rad/s accel=({:+.3f},{:+.3f},{:+.3f}) m/s^2",
-              m.header.stamp_sec, m.header.stamp_nanosec, m.header.frame_id, q[0], q[1], q[2],
-              q[3], m.angular_velocity[0], m.angular_velocity[1], m.angular_velocity[2],
+              m.header.stamp_sec, m.header.stamp_nanosec, m.header.frame_id, q[0], q[1], q[2], q[3],
+              m.angular_velocity[0], m.angular_velocity[1], m.angular_velocity[2],
               m.linear_acceleration[0], m.linear_acceleration[1], m.linear_acceleration[2]);
         } else if constexpr (std::is_same_v<T, dds::MagneticFieldMsg>) {
           return fmt::format("mag {}.{:09d} frame={} B=({:+.3e},{:+.3e},{:+.3e}) T",
@@ -151,11 +152,10 @@ std::string to_text(const dds::AnyMsg& any) {
               "status t={:.3f}s in {:.1f} Hz out {:.1f} Hz samples {} drops {} invalid {} "
               "mag-disturbed {} bias=({:+.5f},{:+.5f},{:+.5f}) rad/s calibration {} age {:.1f}s "
               "refits {}/{} dds written {} failed {}",
-              seconds_from_ns(m.sensor_stamp_ns), m.input_rate_hz, m.output_rate_hz,
-              m.samples_out, m.queue_drops, m.invalid_samples, m.mag_disturbed_samples,
-              m.gyro_bias_rad_s[0], m.gyro_bias_rad_s[1], m.gyro_bias_rad_s[2], m.calibration_id,
-              m.calibration_age_s, m.refits_adopted, m.refits_rejected, m.dds_samples_written,
-              m.dds_write_failures);
+              seconds_from_ns(m.sensor_stamp_ns), m.input_rate_hz, m.output_rate_hz, m.samples_out,
+              m.queue_drops, m.invalid_samples, m.mag_disturbed_samples, m.gyro_bias_rad_s[0],
+              m.gyro_bias_rad_s[1], m.gyro_bias_rad_s[2], m.calibration_id, m.calibration_age_s,
+              m.refits_adopted, m.refits_rejected, m.dds_samples_written, m.dds_write_failures);
         }
       },
       any);
@@ -176,8 +176,9 @@ void register_echo(CLI::App& app) {
       "Subscribe to a DDS topic and print its samples (ahrs/attitude, rt/imu/data, rt/imu/mag, "
       "ahrs/calibration, ahrs/status)");
   cmd->add_option("topic", o->topic, "topic name")->capture_default_str();
-  cmd->add_option("--config", o->config, "configuration YAML (its dds section: domain, scope, "
-                                         "security)");
+  cmd->add_option("--config", o->config,
+                  "configuration YAML (its dds section: domain, scope, "
+                  "security)");
   cmd->add_option("--domain", o->domain, "DDS domain (overrides dds.domain_id)")
       ->check(CLI::Range(0, 232));
   cmd->add_option("--count", o->count, "exit after this many samples (0: no limit)")
@@ -203,8 +204,8 @@ void register_echo(CLI::App& app) {
                  cfg.dds.scope);
 
     g_stop = false;
-    std::signal(SIGINT, on_stop_signal);
-    std::signal(SIGTERM, on_stop_signal);
+    std::signal(SIGINT, echo_on_signal);
+    std::signal(SIGTERM, echo_on_signal);
     const auto start = std::chrono::steady_clock::now();
     long long received = 0;
     dds::AnyMsg msg;
