@@ -29,7 +29,7 @@ GyroBiasResult gyro_bias(std::span<const Eigen::Vector3d> rate) {
 }
 
 GyroScaleResult gyro_turns(std::span<const Eigen::Vector3d> rate, const Eigen::Vector3d& bias,
-                           std::span<const bool> saturated, const GyroScaleOptions& opts) {
+                           const std::vector<bool>& saturated, const GyroScaleOptions& opts) {
   const std::size_t n = rate.size();
   if (n < 3) throw Error("gyro scale: too few samples (" + std::to_string(n) + ")");
   if (!(opts.rate_hz > 0.0)) throw Error("gyro scale: the sample rate must be positive");

@@ -53,6 +53,6 @@ struct GyroScaleResult {
 // `saturated` (may be empty) flags samples at the sensor's limits. Throws Error if no turn
 // is found.
 GyroScaleResult gyro_turns(std::span<const Eigen::Vector3d> rate, const Eigen::Vector3d& bias,
-                           std::span<const bool> saturated, const GyroScaleOptions& opts);
+                           const std::vector<bool>& saturated, const GyroScaleOptions& opts);
 
 }  // namespace ahrs::calibration
