@@ -42,3 +42,5 @@ if(TARGET test_pipeline)
   target_sources(test_pipeline PRIVATE ${CMAKE_SOURCE_DIR}/apps/src/pipeline.cpp)
   target_include_directories(test_pipeline PRIVATE ${CMAKE_SOURCE_DIR}/apps/src)
 endif()
+ahrs_test(dds LIBS ahrs::drivers nlohmann_json::nlohmann_json LABELS dds)
+add_subdirectory(dds)  # test_dds helpers: the Cyclone DDS interop subscriber, cert script path

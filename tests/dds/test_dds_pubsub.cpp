@@ -1,0 +1,229 @@
+// Publisher and subscribers in different processes over the localhost scope: the DDS sink in
+// this test process (or `ahrs run`), `ahrs echo` / the Cyclone DDS reader as children.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "ahrs/core/config.hpp"
+#include "ahrs/drivers/dds/dds.hpp"
+#include "dds_fixtures.hpp"
+#include "dds_test_util.hpp"
+
+namespace ahrs::drivers::dds {
+namespace {
+
+using nlohmann::json;
+using test::TempDir;
+using test::dds::Child;
+using test::dds::json_lines;
+using test::dds::test_domain;
+using namespace fixtures;
+
+TEST(DdsPubSub, EchoProcessReceivesTheSinksAttitudesWithMatchingSeq) {
+  TempDir dir;
+  const int domain = test_domain();
+  auto sink = make_dds_sink(params(domain));
+  PacedPublisher pub(*sink, 200.0);
+  Child echo(echo_args(domain, "ahrs/attitude", 100, 30), dir.path().string());
+  ASSERT_EQ(echo.wait(40), 0) << echo.err();
+  pub.stop();
+  const auto lines = json_lines(echo.out());
+  ASSERT_EQ(lines.size(), 100u);
+  expect_consecutive_attitudes(lines, 5'000'000);
+  EXPECT_LE(lines.back()["seq"].get<std::uint64_t>(), pub.published());
+  // Euler angles: the yaw of the published quaternion, in degrees.
+  const auto seq = lines[0]["seq"].get<std::uint64_t>();
+  EXPECT_NEAR(lines[0]["euler_rpy_deg"][2].get<double>(),
+              1e-3 * static_cast<double>(seq % 3000) * 180.0 / M_PI, 1e-9);
+}
+
+TEST(DdsPubSub, LateJoiningEchoGetsTheCurrentCalibration) {
+  TempDir dir;
+  const int domain = test_domain();
+  auto sink = make_dds_sink(params(domain));
+  CalibrationRecord c;
+  c.id = 3;
+  c.adopted_t_ns = 2'000'000'000;
+  c.mag_b = {12.5, -3.0, 40.25};
+  c.mag_A[0] = 1.05;
+  sink->on_calibration(c);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  Child echo1(echo_args(domain, "ahrs/calibration", 1, 20), dir.path().string());
+  ASSERT_EQ(echo1.wait(30), 0) << echo1.err();
+  auto lines = json_lines(echo1.out());
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_EQ(lines[0]["id"], 3);
+  EXPECT_EQ(lines[0]["adopted_stamp_ns"], 2'000'000'000);
+  EXPECT_EQ(lines[0]["mag_b"][2].get<double>(), 40.25);
+  EXPECT_EQ(lines[0]["mag_A"][0].get<double>(), 1.05);
+
+  // A refit is adopted: a later subscriber gets only the new one (KEEP_LAST 1).
+  c.id = 4;
+  c.mag_b = {1, 2, 3};
+  sink->on_calibration(c);
+  Child echo2(echo_args(domain, "ahrs/calibration", 2, 3), dir.path().string());
+  EXPECT_EQ(echo2.wait(20), 1);  // only one sample exists, so --count 2 times out
+  lines = json_lines(echo2.out());
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_EQ(lines[0]["id"], 4);
+  EXPECT_EQ(lines[0]["mag_b"][0].get<double>(), 1.0);
+  EXPECT_NE(echo2.err().find("received 1 of 2 samples on ahrs/calibration"), std::string::npos)
+      << echo2.err();
+}
+
+TEST(DdsPubSub, StatusIsPublishedOncePerSecondOfSensorTime) {
+  TempDir dir;
+  const int domain = test_domain();
+  auto sink = make_dds_sink(params(domain));
+  PacedPublisher pub(*sink, 200.0);
+  Child echo(echo_args(domain, "ahrs/status", 3, 30), dir.path().string());
+  ASSERT_EQ(echo.wait(40), 0) << echo.err();
+  pub.stop();
+  const auto lines = json_lines(echo.out());
+  ASSERT_EQ(lines.size(), 3u);
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    EXPECT_EQ(
+        lines[i]["sensor_stamp_ns"].get<TimeNs>() - lines[i - 1]["sensor_stamp_ns"].get<TimeNs>(),
+        1'000'000'000);
+    EXPECT_EQ(lines[i]["samples_out"].get<std::uint64_t>() -
+                  lines[i - 1]["samples_out"].get<std::uint64_t>(),
+              200u);
+    EXPECT_DOUBLE_EQ(lines[i]["output_rate_hz"].get<double>(), 200.0);
+    EXPECT_EQ(lines[i]["calibration_id"], 3);
+    EXPECT_EQ(lines[i]["dds_write_failures"], 0);
+    EXPECT_GT(lines[i]["dds_samples_written"].get<std::uint64_t>(), 0u);
+  }
+}
+
+TEST(DdsPubSub, RosImuAndMagneticFieldCarryTheMappedFields) {
+  TempDir dir;
+  const int domain = test_domain();
+  DdsParams p = params(domain);
+  p.frame_id = "ahrs_imu";
+  auto sink = make_dds_sink(p);
+  PacedPublisher pub(*sink, 200.0);
+  Child imu(echo_args(domain, "rt/imu/data", 5, 30), dir.path().string());
+  Child mag(echo_args(domain, "rt/imu/mag", 5, 30), dir.path().string());
+  ASSERT_EQ(imu.wait(40), 0) << imu.err();
+  ASSERT_EQ(mag.wait(40), 0) << mag.err();
+  const TimeNs now_ns = system_now_ns();
+  pub.stop();
+  for (const auto& j : json_lines(imu.out())) {
+    EXPECT_EQ(j["header"]["frame_id"], "ahrs_imu");
+    const double stamp_s = j["header"]["stamp"]["sec"].get<double>() +
+                           1e-9 * j["header"]["stamp"]["nanosec"].get<double>();
+    EXPECT_NEAR(stamp_s, seconds_from_ns(now_ns), 60.0);  // system clock, not sensor time
+    const double w = j["orientation"]["w"], z = j["orientation"]["z"];
+    EXPECT_NEAR(w * w + z * z, 1.0, 1e-12);
+    EXPECT_DOUBLE_EQ(j["orientation_covariance"][0].get<double>(), 1e-4);  // (0.01 rad)^2
+    EXPECT_EQ(j["angular_velocity_covariance"][0].get<double>(), -1.0);
+    EXPECT_DOUBLE_EQ(j["angular_velocity"][1].get<double>(), 0.2 - 2e-4);  // bias removed
+    EXPECT_EQ(j["linear_acceleration"][2].get<double>(), 9.81);
+  }
+  for (const auto& j : json_lines(mag.out())) {
+    EXPECT_EQ(j["header"]["frame_id"], "ahrs_imu");
+    EXPECT_DOUBLE_EQ(j["magnetic_field_T"][0].get<double>(), 22e-6);
+    EXPECT_DOUBLE_EQ(j["magnetic_field_T"][2].get<double>(), -41e-6);
+  }
+}
+
+// Cyclone DDS (another vendor, C API, types from idlc) reads rt/imu/data. Cyclone is told to use
+// the loopback interface only, no multicast, and unicast peer 127.0.0.1.
+std::string cyclone_uri() {
+  return "<CycloneDDS><Domain id=\"any\"><General><Interfaces>"
+         "<NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
+         "<AllowMulticast>false</AllowMulticast></General>"
+         "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+         "<MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>"
+         "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
+         "<Tracing><Verbosity>warning</Verbosity></Tracing></Domain></CycloneDDS>";
+}
+
+#ifdef AHRS_CYCLONE_IMU_SUB
+TEST(DdsInterop, CycloneDdsSubscriberReadsRosImuFromAhrs) {
+  TempDir dir;
+  const int domain = test_domain();
+  DdsParams p = params(domain);
+  p.frame_id = "imu_link";
+  auto sink = make_dds_sink(p);
+  PacedPublisher pub(*sink, 200.0);
+  Child cyc({std::to_string(domain), "20", "30"}, dir.path().string(),
+            {{"CYCLONEDDS_URI", cyclone_uri()}}, AHRS_CYCLONE_IMU_SUB);
+  ASSERT_EQ(cyc.wait(40), 0) << cyc.err();
+  pub.stop();
+  const auto lines = json_lines(cyc.out());
+  ASSERT_EQ(lines.size(), 20u);
+  for (const auto& j : lines) {
+    EXPECT_EQ(j["frame_id"], "imu_link");
+    const auto& q = j["orientation_xyzw"];
+    EXPECT_EQ(q[0].get<double>(), 0.0);
+    EXPECT_EQ(q[1].get<double>(), 0.0);
+    EXPECT_NEAR(q[2].get<double>() * q[2].get<double>() + q[3].get<double>() * q[3].get<double>(),
+                1.0, 1e-12);
+    EXPECT_DOUBLE_EQ(j["orientation_covariance"][0].get<double>(), 1e-4);
+    EXPECT_EQ(j["angular_velocity_covariance"][0].get<double>(), -1.0);
+    EXPECT_EQ(j["linear_acceleration_covariance"][0].get<double>(), -1.0);
+    EXPECT_DOUBLE_EQ(j["angular_velocity"][2].get<double>(), 0.3 - 3e-4);
+    EXPECT_EQ(j["linear_acceleration"][2].get<double>(), 9.81);
+    EXPECT_GT(j["sec"].get<long long>(), 1'600'000'000);  // system time (2020+)
+  }
+}
+#endif
+
+TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
+  TempDir dir;
+  const int domain = test_domain();
+  auto sink = make_dds_sink(params(domain));
+  constexpr double kRateHz = 1000.0;
+  constexpr std::uint64_t kSamples = 6000;  // 6 s
+  const auto t0 = std::chrono::steady_clock::now();
+  PacedPublisher pub(*sink, kRateHz, kSamples);
+  {
+    Child first(echo_args(domain, "ahrs/attitude", 1000000, 60), dir.path().string());
+    // Let it receive for a while, then kill it without any chance to clean up.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (first.out().size() < 20000 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    EXPECT_GE(first.out().size(), 20000u) << "first subscriber never received\n" << first.err();
+    first.kill(SIGKILL);
+    first.wait(5);
+  }
+  Child second(echo_args(domain, "ahrs/attitude", 1000, 30), dir.path().string());
+  ASSERT_EQ(second.wait(40), 0) << second.err();
+  const auto lines = json_lines(second.out());
+  ASSERT_EQ(lines.size(), 1000u);
+  expect_consecutive_attitudes(lines, 1'000'000);
+  pub.stop();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // The publisher kept its pace through the kill: a writer that blocked on the dead reader would
+  // wait for its lease (10 s) or the blocking time of a full history.
+  EXPECT_EQ(pub.published(), kSamples);
+  EXPECT_LT(pub.max_call_s(), 0.5) << "a write blocked";
+  EXPECT_LT(wall_s, 6.0 * 1.5 + 5.0);
+}
+
+// No sample lost at 1 kHz to a healthy reliable subscriber. AHRS_DDS_SOAK_S sets the length
+// (default 5 s in the suite; the figure is 60: AHRS_DDS_SOAK_S=60).
+TEST(DdsFaults, NoSampleLostAt1kHzToAReliableSubscriber) {
+  const char* env = std::getenv("AHRS_DDS_SOAK_S");
+  const int soak_s = env ? std::max(1, std::atoi(env)) : 5;
+  TempDir dir;
+  const int domain = test_domain();
+  auto sink = make_dds_sink(params(domain));
+  PacedPublisher pub(*sink, 1000.0);
+  const int count = soak_s * 1000;
+  Child echo(echo_args(domain, "ahrs/attitude", count, soak_s * 3 + 30), dir.path().string());
+  ASSERT_EQ(echo.wait(soak_s * 3 + 40), 0) << echo.err();
+  pub.stop();
+  const auto lines = json_lines(echo.out());
+  ASSERT_EQ(lines.size(), static_cast<std::size_t>(count));
+  expect_consecutive_attitudes(lines, 1'000'000);
+}
+
+}  // namespace
+}  // namespace ahrs::drivers::dds

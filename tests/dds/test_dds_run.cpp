@@ -1,0 +1,128 @@
+// `ahrs run` (simulated IMU, publishing over DDS) and subscribers in other processes.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include "dds_fixtures.hpp"
+#include "dds_test_util.hpp"
+
+namespace ahrs::drivers::dds {
+namespace {
+
+using test::TempDir;
+using test::dds::Child;
+using test::dds::json_lines;
+using test::dds::test_domain;
+using test::dds::write_dds_config;
+using namespace fixtures;
+
+std::vector<std::string> run_args(const std::string& config, double duration_s) {
+  return {"run", "--config", config, "--duration", std::to_string(duration_s)};
+}
+
+// Consecutive sequence numbers, and sensor stamps one sample period (sim.rate_hz 100) apart.
+void expect_stream(const std::vector<json>& lines) {
+  ASSERT_FALSE(lines.empty());
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    EXPECT_EQ(lines[i]["seq"].get<std::uint64_t>(), lines[i - 1]["seq"].get<std::uint64_t>() + 1);
+    EXPECT_EQ(
+        lines[i]["sensor_stamp_ns"].get<TimeNs>() - lines[i - 1]["sensor_stamp_ns"].get<TimeNs>(),
+        10'000'000);
+    const auto& q = lines[i]["q_wxyz"];
+    double n2 = 0;
+    for (int k = 0; k < 4; ++k) n2 += q[k].get<double>() * q[k].get<double>();
+    EXPECT_NEAR(n2, 1.0, 1e-9);
+  }
+}
+
+TEST(DdsRun, RunAndEchoExchangeAttitudesWithMatchingSeq) {
+  TempDir dir;
+  const int domain = test_domain();
+  const std::string cfg = write_dds_config(dir, "run.yaml", domain);
+  Child run(run_args(cfg, 20), dir.path().string());
+  Child echo(echo_args(domain, "ahrs/attitude", 200, 30), dir.path().string());
+  ASSERT_EQ(echo.wait(40), 0) << echo.err() << "\n--- ahrs run:\n" << run.err();
+  run.kill(SIGINT);
+  run.wait(10);
+  expect_stream(json_lines(echo.out()));
+}
+
+TEST(DdsRun, LateEchoGetsTheCalibrationOfTheRun) {
+  TempDir dir;
+  const int domain = test_domain();
+  const std::string cfg = write_dds_config(dir, "run.yaml", domain);
+  Child run(run_args(cfg, 20), dir.path().string());
+  // Join once the run is publishing (its status arrives), then ask for the calibration.
+  Child status(echo_args(domain, "ahrs/status", 1, 30), dir.path().string());
+  ASSERT_EQ(status.wait(40), 0) << status.err() << "\n--- ahrs run:\n" << run.err();
+  Child echo(echo_args(domain, "ahrs/calibration", 1, 20), dir.path().string());
+  ASSERT_EQ(echo.wait(30), 0) << echo.err() << "\n--- ahrs run:\n" << run.err();
+  const auto lines = json_lines(echo.out());
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_EQ(lines[0]["topic"], "ahrs/calibration");
+  EXPECT_EQ(lines[0]["gyro_A"][0].get<double>(), 1.0);  // identity: no calibration file
+  run.kill(SIGINT);
+  run.wait(10);
+}
+
+// A run killed with SIGKILL leaves shared-memory segments and ports behind; the next run on the
+// same domain must start and publish normally.
+TEST(DdsRun, CrashedRunDoesNotStopTheNextOne) {
+  TempDir dir;
+  const int domain = test_domain();
+  const std::string cfg = write_dds_config(dir, "run.yaml", domain);
+  {
+    Child crashed(run_args(cfg, 30), dir.path().string());
+    Child echo(echo_args(domain, "ahrs/attitude", 20, 30), dir.path().string());
+    ASSERT_EQ(echo.wait(40), 0) << echo.err();
+    crashed.kill(SIGKILL);
+    EXPECT_EQ(crashed.wait(10), 128 + SIGKILL);
+  }
+  Child next(run_args(cfg, 20), dir.path().string());
+  Child echo(echo_args(domain, "ahrs/attitude", 50, 30), dir.path().string());
+  ASSERT_EQ(echo.wait(40), 0) << echo.err() << "\n--- ahrs run:\n" << next.err();
+  expect_stream(json_lines(echo.out()));
+  next.kill(SIGINT);
+  EXPECT_EQ(next.wait(20), 0) << next.err();
+}
+
+#ifdef AHRS_CYCLONE_IMU_SUB
+TEST(DdsRun, CycloneDdsSubscriberReadsRosImuFromAhrsRun) {
+  TempDir dir;
+  const int domain = test_domain();
+  const std::string cfg = write_dds_config(dir, "run.yaml", domain, "frame_id: ahrs_imu_link");
+  Child run(run_args(cfg, 20), dir.path().string());
+  const std::string uri =
+      "<CycloneDDS><Domain id=\"any\"><General><Interfaces>"
+      "<NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
+      "<AllowMulticast>false</AllowMulticast></General>"
+      "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+      "<MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>"
+      "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>";
+  Child cyc({std::to_string(domain), "50", "30"}, dir.path().string(), {{"CYCLONEDDS_URI", uri}},
+            AHRS_CYCLONE_IMU_SUB);
+  ASSERT_EQ(cyc.wait(40), 0) << cyc.err() << "\n--- ahrs run:\n" << run.err();
+  run.kill(SIGINT);
+  run.wait(10);
+  const auto lines = json_lines(cyc.out());
+  ASSERT_EQ(lines.size(), 50u);
+  for (const auto& j : lines) {
+    EXPECT_EQ(j["frame_id"], "ahrs_imu_link");
+    double n2 = 0;
+    for (int k = 0; k < 4; ++k)
+      n2 += j["orientation_xyzw"][k].get<double>() * j["orientation_xyzw"][k].get<double>();
+    EXPECT_NEAR(n2, 1.0, 1e-9);
+    EXPECT_EQ(j["angular_velocity_covariance"][0].get<double>(), -1.0);
+    EXPECT_EQ(j["linear_acceleration_covariance"][0].get<double>(), -1.0);
+    // The simulated IMU is at rest at the start: gravity on body z, about 9.81 m/s^2.
+    const auto& a = j["linear_acceleration"];
+    const double g = std::sqrt(a[0].get<double>() * a[0].get<double>() +
+                               a[1].get<double>() * a[1].get<double>() +
+                               a[2].get<double>() * a[2].get<double>());
+    EXPECT_NEAR(g, 9.81, 0.5);
+    EXPECT_GT(j["sec"].get<long long>(), 1'600'000'000);  // system time
+  }
+}
+#endif
+
+}  // namespace
+}  // namespace ahrs::drivers::dds
