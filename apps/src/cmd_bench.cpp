@@ -1,9 +1,11 @@
 // ahrs bench broad DIR: BROAD benchmark scores (../shared/data/broad/README.md) of a filter.
 #include <algorithm>
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include <spdlog/spdlog.h>
 
@@ -92,12 +94,29 @@ void register_bench(CLI::App& app) {
     std::map<std::string, std::vector<const AttitudeRmse*>> groups;
     std::vector<AttitudeRmse> results(trials.size());
     std::fprintf(stderr, "%-48s %9s %9s %9s\n", "trial", "total", "heading", "incl");
+    // Trials are independent: run them on two threads (the first error is rethrown here).
+    std::vector<std::string> errors(trials.size());
+    std::atomic<std::size_t> next{0};
+    auto worker = [&] {
+      for (std::size_t i = next++; i < trials.size(); i = next++) {
+        try {
+          auto log = drivers::open_log((std::filesystem::path(o->dir) / trials[i].file).string());
+          auto filter = fusion::make_filter(cfg.fusion);
+          results[i] =
+              replay_log(*log, identity, *filter, nullptr, EarthFrame::kEnu).rmse_movement;
+          if (results[i].count() == 0)
+            errors[i] = trials[i].file + ": no scored samples (movement with truth)";
+        } catch (const std::exception& e) {
+          errors[i] = e.what();
+        }
+      }
+    };
+    std::thread helper(worker);
+    worker();
+    helper.join();
+    for (const auto& e : errors)
+      if (!e.empty()) throw Error(e);
     for (std::size_t i = 0; i < trials.size(); ++i) {
-      auto log = drivers::open_log((std::filesystem::path(o->dir) / trials[i].file).string());
-      auto filter = fusion::make_filter(cfg.fusion);
-      results[i] = replay_log(*log, identity, *filter, nullptr, EarthFrame::kEnu).rmse_movement;
-      if (results[i].count() == 0)
-        throw Error(trials[i].file + ": no scored samples (movement with truth)");
       std::fprintf(stderr, "%-48s %9.3f %9.3f %9.3f\n", trials[i].name.c_str(),
                    results[i].total_deg(), results[i].heading_deg(), results[i].inclination_deg());
       for (const auto& g : trials[i].groups) groups[g].push_back(&results[i]);

@@ -32,8 +32,7 @@ void AhrsFilter::reset() {
 
 void AhrsFilter::restore_state(const FilterState& state) {
   s_ = unpack_state<State>("ahrs", state);
-  s_.have_t = false;  // the next sample starts a new time base
-  s_.have_mag_t = false;
+  s_.resync = true;  // a next sample off this clock starts a new time base
 }
 
 Quat AhrsFilter::q_earth6_from_body() const {
@@ -91,6 +90,13 @@ void AhrsFilter::update(const ImuSample& s) {
   if (bad) {
     s_.flags |= af::kSampleSkipped;
     return;
+  }
+  if (s_.resync) {  // first sample after a restore: same clock resumes, another one restarts
+    s_.resync = false;
+    if (s.t_ns <= s_.last_t_ns || seconds_from_ns(s.t_ns - s_.last_t_ns) > p_.max_dt_s) {
+      s_.have_t = false;
+      s_.have_mag_t = false;
+    }
   }
   if (s_.have_t && s.t_ns <= s_.last_t_ns) {
     s_.flags |= af::kSampleSkipped | af::kTimeInvalid;

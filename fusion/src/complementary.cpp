@@ -12,8 +12,7 @@ using Eigen::Vector3d;
 
 void ComplementaryFilter::restore_state(const FilterState& state) {
   s_ = unpack_state<State>("complementary", state);
-  s_.have_t = false;
-  s_.have_mag_t = false;
+  s_.resync = true;  // a next sample off this clock starts a new time base
 }
 
 void ComplementaryFilter::update(const ImuSample& s) {
@@ -25,6 +24,13 @@ void ComplementaryFilter::update(const ImuSample& s) {
       (s.has(kHasAccel) && !finite3(s.accel_m_s2))) {
     s_.flags |= af::kSampleSkipped;
     return;
+  }
+  if (s_.resync) {  // first sample after a restore: same clock resumes, another one restarts
+    s_.resync = false;
+    if (s.t_ns <= s_.last_t_ns || seconds_from_ns(s.t_ns - s_.last_t_ns) > p_.max_dt_s) {
+      s_.have_t = false;
+      s_.have_mag_t = false;
+    }
   }
   if (s_.have_t && s.t_ns <= s_.last_t_ns) {
     s_.flags |= af::kSampleSkipped | af::kTimeInvalid;
@@ -97,8 +103,10 @@ void ComplementaryFilter::update(const ImuSample& s) {
     const double axis_norm = axis.norm();
     const double err = std::atan2(axis_norm, a_earth.z());
     // Adaptive trust: 1 for a plausible gravity reading, falling to 0 at twice the thresholds.
+    if (s_.acc_rejected_s >= p_.acc_max_reject_s) s_.acc_recovering = true;
+    if (s_.acc_recovering && err < p_.acc_trust_deg * kDegToRad) s_.acc_recovering = false;
     double trust = 1.0;
-    if (!starting && s_.acc_rejected_s < p_.acc_max_reject_s) {
+    if (!starting && !s_.acc_recovering) {
       const double dev = std::abs(norm / kGravity_m_s2 - 1.0);
       if (p_.acc_trust_norm > 0.0) trust = std::clamp(2.0 - dev / p_.acc_trust_norm, 0.0, 1.0);
       trust *= std::clamp(2.0 - err / (p_.acc_trust_deg * kDegToRad), 0.0, 1.0);

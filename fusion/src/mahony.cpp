@@ -23,8 +23,7 @@ Quat attitude_from_accel_mag(const Vector3d& accel_body, const Vector3d* mag_bod
 
 void MahonyFilter::restore_state(const FilterState& state) {
   s_ = unpack_state<State>("mahony", state);
-  s_.have_t = false;
-  s_.have_mag_t = false;
+  s_.resync = true;  // a next sample off this clock starts a new time base
 }
 
 void MahonyFilter::update(const ImuSample& s) {
@@ -36,6 +35,13 @@ void MahonyFilter::update(const ImuSample& s) {
       (s.has(kHasAccel) && !finite3(s.accel_m_s2))) {
     s_.flags |= af::kSampleSkipped;
     return;
+  }
+  if (s_.resync) {  // first sample after a restore: same clock resumes, another one restarts
+    s_.resync = false;
+    if (s.t_ns <= s_.last_t_ns || seconds_from_ns(s.t_ns - s_.last_t_ns) > p_.max_dt_s) {
+      s_.have_t = false;
+      s_.have_mag_t = false;
+    }
   }
   if (s_.have_t && s.t_ns <= s_.last_t_ns) {
     s_.flags |= af::kSampleSkipped | af::kTimeInvalid;
@@ -73,6 +79,7 @@ void MahonyFilter::update(const ImuSample& s) {
   const Quat q_body_from_earth = q.conjugate();
   const Vector3d up_body = q_body_from_earth * Vector3d::UnitZ();
   Vector3d w_mes_acc = Vector3d::Zero();
+  bool small_error = true;
   if (has_acc) {
     const Vector3d a = eig(s.accel_m_s2);
     const double norm = a.norm();
@@ -82,6 +89,7 @@ void MahonyFilter::update(const ImuSample& s) {
       // w_mes = a_b x up_b_est (sin of the tilt error); beyond 90 deg use the unit axis.
       const Vector3d a_unit = a / norm;
       w_mes_acc = a_unit.cross(up_body);
+      small_error = a_unit.dot(up_body) > cos_max_error_;
       if (a_unit.dot(up_body) < 0.0) {
         const double n = w_mes_acc.norm();
         w_mes_acc = n > 1e-9 ? Vector3d(w_mes_acc / n)
@@ -94,6 +102,7 @@ void MahonyFilter::update(const ImuSample& s) {
     s_.flags |= af::kAccelIgnored;
   }
   Vector3d w_mes_mag = Vector3d::Zero();
+  bool small_heading_error = true;
   double dt_mag_s = 0.0;
   if (has_mag) {
     dt_mag_s = s_.have_mag_t ? seconds_from_ns(s.t_ns - s_.last_mag_t_ns) : dt_s;
@@ -110,7 +119,9 @@ void MahonyFilter::update(const ImuSample& s) {
       // Heading error about the estimated vertical: sin(dpsi) = ((m_h x north_b) . up_b).
       const Vector3d north_body = q_body_from_earth * Vector3d::UnitY();
       double sin_dpsi = (m_h / m_h_norm).cross(north_body).dot(up_body);
-      if ((m_h / m_h_norm).dot(north_body) < 0.0) sin_dpsi = sin_dpsi >= 0.0 ? 1.0 : -1.0;
+      const double cos_dpsi = (m_h / m_h_norm).dot(north_body);
+      if (cos_dpsi < 0.0) sin_dpsi = sin_dpsi >= 0.0 ? 1.0 : -1.0;
+      small_heading_error = cos_dpsi > cos_max_error_;
       w_mes_mag = (k_mag * sin_dpsi) * up_body;
       s_.flags |= af::kMagUsed;
     }
@@ -119,7 +130,8 @@ void MahonyFilter::update(const ImuSample& s) {
   // Bias integral: b <- b - (w_mes / T_i) dt, per correction at its own rate.
   Eigen::Map<Vector3d> bias(s_.bias_rad_s.data());
   if (!starting) {
-    bias -= (w_mes_acc * dt_s + w_mes_mag * dt_mag_s) / p_.bias_tau_s;
+    if (small_error) bias -= w_mes_acc * (dt_s / p_.bias_tau_s);
+    if (small_heading_error) bias -= w_mes_mag * (dt_mag_s / p_.bias_tau_s);
     const double clip = p_.bias_clip_dps * kDegToRad;
     bias = bias.cwiseMax(-clip).cwiseMin(clip);
   }

@@ -207,6 +207,7 @@ class AhrsFilter final : public AttitudeFilter {
 
     TimeNs last_t_ns = 0, last_mag_t_ns = 0;
     bool have_t = false, have_mag_t = false;
+    bool resync = false;  // set by restore_state
     std::uint32_t flags = attitude_flags::kInitialising;
     TimeNs out_t_ns = 0;
   };

@@ -23,7 +23,9 @@ struct ComplementaryParams {
   double init_tau_s = 0.2;    // time constant during startup [s]
   double acc_trust_norm = 0.1;  // accel trusted fully while | |a|/g - 1 | is below this
   double acc_trust_deg = 10.0;  // ...and while it disagrees with the estimate by less than this
-  double acc_max_reject_s = 10.0;  // after this long without a tilt correction, trust again [s]
+  // After this long without a tilt correction the accel is trusted again until the estimate
+  // agrees with it (so a wrong attitude is always recovered) [s].
+  double acc_max_reject_s = 10.0;
   double mag_min_uT = 20.0;   // fields outside [min, max] are not the earth field [uT]
   double mag_max_uT = 70.0;
   double rest_gyro_dps = 1.0;   // rest: gyro within this of its mean [deg/s]
@@ -84,12 +86,14 @@ class ComplementaryFilter final : public AttitudeFilter {
     Vec3 acc_mean_m_s2{};
     double rest_s = 0.0;
     double acc_rejected_s = 0.0;
+    bool acc_recovering = false;  // rejected too long: trusted until the tilt error is small
     bool rest_lp_started = false;
     bool initialised = false;
     double since_init_s = 0.0;
     double sigma_incl_rad = detail::kPi / 2, sigma_heading_rad = detail::kPi;
     TimeNs last_t_ns = 0, last_mag_t_ns = 0;
     bool have_t = false, have_mag_t = false;
+    bool resync = false;  // set by restore_state
     std::uint32_t flags = attitude_flags::kInitialising;
     TimeNs out_t_ns = 0;
   };

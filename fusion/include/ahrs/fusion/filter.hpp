@@ -23,8 +23,9 @@ namespace ahrs::fusion {
 
 // The complete internal state of a filter (attitude, learned gyro bias, covariances, detector
 // timers, magnetic reference), tagged with the filter's name. Restoring it into a filter of the
-// same kind resumes where it left off; only the time base restarts, so the first sample after a
-// restore sets the clock (a restart on another clock is fine).
+// same kind resumes where it left off: a next sample on the same clock continues exactly; one
+// from another clock (not after the saved time, or after a gap) starts a new time base, so a
+// restart after a reboot keeps the attitude and the learned bias.
 struct FilterState {
   std::string filter;
   std::vector<std::uint8_t> bytes;

@@ -20,6 +20,9 @@ struct MahonyParams {
   // Integral (bias) time [s]: the bias integrator gain is k_P / T_i. Raising it gives a smoother,
   // slower bias estimate; below 4 tau the loop overshoots.
   double bias_tau_s = 200.0;
+  // Anti-windup: the bias integrates only while the tilt (heading) error is below this [deg];
+  // raising it lets gross errors (a wrong start, a flip) wind the integral up.
+  double bias_max_error_deg = 30.0;
   // Bias estimate limit [deg/s].
   double bias_clip_dps = 5.0;
   // Accel samples whose norm differs from g by more than this fraction are not used; raising it
@@ -45,6 +48,9 @@ struct MahonyParams {
     v("bias_tau_s", bias_tau_s,
       "integral time of the bias estimate [s]; raising it smooths and slows the bias",
       config::Range{0.01, 1e6});
+    v("bias_max_error_deg", bias_max_error_deg,
+      "the bias integrates only while the tilt/heading error is below this [deg] (anti-windup)",
+      config::Range{0.0, 180.0});
     v("bias_clip_dps", bias_clip_dps, "largest bias estimate [deg/s]", config::Range{0.0, 100.0});
     v("acc_reject_norm", acc_reject_norm,
       "accel samples whose norm differs from g by more than this fraction are not used",
@@ -67,12 +73,14 @@ class MahonyFilter final : public AttitudeFilter {
     double since_init_s = 0.0;
     TimeNs last_t_ns = 0, last_mag_t_ns = 0;
     bool have_t = false, have_mag_t = false;
+    bool resync = false;  // set by restore_state
     std::uint32_t flags = attitude_flags::kInitialising;
     TimeNs out_t_ns = 0;
     double sigma_rad = detail::kPi;
   };
 
-  explicit MahonyFilter(const MahonyParams& params = {}) : p_(params) {}
+  explicit MahonyFilter(const MahonyParams& params = {})
+      : p_(params), cos_max_error_(std::cos(params.bias_max_error_deg * detail::kDegToRad)) {}
   std::string_view name() const override { return "mahony"; }
   void update(const ImuSample& sample) override;
   AttitudeRecord estimate() const override;
@@ -86,6 +94,7 @@ class MahonyFilter final : public AttitudeFilter {
 
  private:
   MahonyParams p_;
+  double cos_max_error_;
   State s_;
 };
 

@@ -1,0 +1,246 @@
+// DDS latency at 1 kHz: sample timestamp -> subscriber receipt, p50 / p99, for the ahrs sink
+// (ahrs/attitude, written by make_dds_sink together with rt/imu/data and rt/imu/mag) next to a
+// bare Fast DDS ping of a same-sized message (129-byte payload) on the same transport, measured
+// in the same run. Transports: data-sharing, shared memory, UDP loopback. Target: ahrs p99 within
+// 1.5x the bare p99 (counter p99_vs_bare on the ahrs rows).
+//
+//   build-dds/tools/bench/bench_dds [--benchmark_filter=...]
+//
+// Publisher and subscriber are two participants in this process with Fast DDS intra-process
+// delivery switched off, so samples really cross the transport under test.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <map>
+#include <thread>
+#include <vector>
+
+#include <fastcdr/Cdr.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+
+#include "ahrs/core/time.hpp"
+#include "ahrs/drivers/dds/dds.hpp"
+#include "ahrs/drivers/dds/participant.hpp"
+
+namespace {
+
+namespace dds = ahrs::drivers::dds;
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::rtps::SerializedPayload_t;
+
+constexpr int kWarmup = 300;     // samples dropped while discovery and buffers settle
+constexpr int kMeasured = 3000;  // 3 s at 1 kHz
+constexpr double kRateHz = 1000.0;
+
+enum class Transport { kDataSharing, kSharedMemory, kUdp };
+const char* name(Transport t) {
+  return t == Transport::kDataSharing    ? "data_sharing"
+         : t == Transport::kSharedMemory ? "shared_memory"
+                                         : "udp_loopback";
+}
+
+// The bare ping: a timestamp padded to the size of ahrs::msg::Attitude (125 bytes of CDR).
+struct Ping {
+  std::int64_t stamp_ns = 0;
+  std::array<std::uint8_t, 117> pad{};
+};
+class PingType final : public fdds::TopicDataType {
+ public:
+  PingType() {
+    setName("bench::Ping");
+    m_typeSize = 4 + 125;
+    auto_fill_type_object(false);
+    auto_fill_type_information(false);
+  }
+  bool serialize(void* data, SerializedPayload_t* payload) override {
+    const Ping& p = *static_cast<const Ping*>(data);
+    payload->data[0] = 0;
+    payload->data[1] = 1;  // CDR_LE
+    payload->data[2] = payload->data[3] = 0;
+    std::memcpy(payload->data + 4, &p.stamp_ns, 8);
+    std::memcpy(payload->data + 12, p.pad.data(), p.pad.size());
+    payload->length = 4 + 125;
+    payload->encapsulation = CDR_LE;
+    return true;
+  }
+  bool deserialize(SerializedPayload_t* payload, void* data) override {
+    Ping& p = *static_cast<Ping*>(data);
+    if (payload->length < 4 + 125) return false;
+    std::memcpy(&p.stamp_ns, payload->data + 4, 8);
+    std::memcpy(p.pad.data(), payload->data + 12, p.pad.size());
+    return true;
+  }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void*) override {
+    return [] { return 4u + 125u; };
+  }
+  void* createData() override { return new Ping(); }
+  void deleteData(void* d) override { delete static_cast<Ping*>(d); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+  bool is_bounded() const override { return true; }
+};
+
+// Receipt time minus the sample's timestamp, per sample, recorded on the listener thread.
+template <class T>
+class LatencyListener : public fdds::DataReaderListener {
+ public:
+  LatencyListener() { latencies_us_.reserve(kWarmup + kMeasured + 1000); }
+  void on_data_available(fdds::DataReader* reader) override {
+    T msg;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&msg, &info) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      const ahrs::TimeNs now = ahrs::monotonic_now_ns();
+      if (latencies_us_.size() < latencies_us_.capacity())
+        latencies_us_.push_back(1e-3 * static_cast<double>(now - stamp(msg)));
+      received_.fetch_add(1);
+    }
+  }
+  static ahrs::TimeNs stamp(const dds::AttitudeMsg& m) { return m.sensor_stamp_ns; }
+  static ahrs::TimeNs stamp(const Ping& m) { return m.stamp_ns; }
+  std::vector<double> measured() const {
+    if (latencies_us_.size() <= static_cast<std::size_t>(kWarmup)) return {};
+    return {latencies_us_.begin() + kWarmup, latencies_us_.end()};
+  }
+  int received() const { return received_; }
+
+ private:
+  std::vector<double> latencies_us_;
+  std::atomic<int> received_{0};
+};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
+  return v[std::min(i, v.size() - 1)];
+}
+
+dds::DdsParams params(Transport t, int domain) {
+  dds::DdsParams p;
+  p.enabled = true;
+  p.domain_id = domain;
+  p.shared_memory = t != Transport::kUdp;
+  return p;
+}
+
+fdds::DataReaderQos reader_qos(dds::Participant& part, Transport t) {
+  fdds::DataReaderQos q = part.reader_qos(dds::kTopicAttitude);
+  if (t != Transport::kDataSharing) q.data_sharing().off();
+  return q;
+}
+
+void wait_matched(fdds::DataReader* r) {
+  for (int i = 0; i < 1000; ++i) {
+    fdds::SubscriptionMatchedStatus s;
+    r->get_subscription_matched_status(s);
+    if (s.current_count > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+}
+
+template <class Publish>
+void paced(Publish&& publish) {
+  const auto period = std::chrono::nanoseconds(static_cast<long long>(1e9 / kRateHz));
+  auto next = std::chrono::steady_clock::now();
+  for (int k = 0; k < kWarmup + kMeasured; ++k) {
+    std::this_thread::sleep_until(next);
+    next += period;
+    publish(k);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+}
+
+std::map<Transport, double>& bare_p99_us() {
+  static std::map<Transport, double> m;
+  return m;
+}
+
+void report(benchmark::State& state, const std::vector<double>& lat, int sent, int received) {
+  state.counters["p50_us"] = percentile(lat, 0.50);
+  state.counters["p99_us"] = percentile(lat, 0.99);
+  state.counters["max_us"] = lat.empty() ? 0.0 : *std::max_element(lat.begin(), lat.end());
+  state.counters["lost"] = sent - received;
+}
+
+void BM_BarePing(benchmark::State& state) {
+  const auto t = static_cast<Transport>(state.range(0));
+  const int domain = 220 + static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    dds::Participant sub(params(t, domain), "bench_sub");
+    dds::Participant pub(params(t, domain), "bench_pub");
+    LatencyListener<Ping> listener;
+    sub.topic("bench/ping", fdds::TypeSupport(new PingType()));
+    fdds::DataReader* reader = sub.create_reader("bench/ping", reader_qos(sub, t));
+    reader->set_listener(&listener);
+    fdds::DataWriterQos wq = pub.writer_qos(dds::kTopicAttitude);
+    if (t != Transport::kDataSharing) wq.data_sharing().off();
+    pub.topic("bench/ping", fdds::TypeSupport(new PingType()));
+    fdds::DataWriter* writer = pub.create_writer("bench/ping", wq);
+    wait_matched(reader);
+    Ping ping;
+    paced([&](int) {
+      ping.stamp_ns = ahrs::monotonic_now_ns();
+      writer->write(&ping);
+    });
+    reader->set_listener(nullptr);
+    const auto lat = listener.measured();
+    report(state, lat, kWarmup + kMeasured, listener.received());
+    bare_p99_us()[t] = percentile(lat, 0.99);
+  }
+  state.SetLabel(name(t));
+}
+
+void BM_AhrsSink(benchmark::State& state) {
+  const auto t = static_cast<Transport>(state.range(0));
+  const int domain = 225 + static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    dds::Participant sub(params(t, domain), "bench_sub");
+    LatencyListener<dds::AttitudeMsg> listener;
+    fdds::DataReaderQos rq = reader_qos(sub, t);
+    fdds::DataReader* reader = sub.create_reader(dds::kTopicAttitude, rq);
+    reader->set_listener(&listener);
+    auto sink = dds::make_dds_sink(params(t, domain));
+    wait_matched(reader);
+    ahrs::AttitudeRecord a;
+    ahrs::ImuSample s;
+    s.flags =
+        ahrs::sample_flags::kHasGyro | ahrs::sample_flags::kHasAccel | ahrs::sample_flags::kHasMag;
+    paced([&](int k) {
+      a.seq = static_cast<std::uint64_t>(k);
+      a.t_ns = s.t_ns = ahrs::monotonic_now_ns();  // the sample timestamp
+      sink->on_attitude(a, s);
+    });
+    reader->set_listener(nullptr);
+    const auto lat = listener.measured();
+    report(state, lat, kWarmup + kMeasured, listener.received());
+    const double bare = bare_p99_us()[t];
+    if (bare > 0) state.counters["p99_vs_bare"] = percentile(lat, 0.99) / bare;
+    sink->close();
+  }
+  state.SetLabel(name(t));
+}
+
+// Bare first, so the ahrs row can report its ratio against the same run's bare figure.
+BENCHMARK(BM_BarePing)->Arg(0)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_AhrsSink)->Arg(0)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Samples must cross the transport, not the in-process shortcut.
+  eprosima::fastrtps::LibrarySettingsAttributes settings;
+  settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
