@@ -365,10 +365,16 @@ double full_condition(const Normalised& n, const Matrix3d& A, const Vector3d& b,
 // Dorveaux et al. 2009 exactly as the course's CalibrateEllipsoidData3D: A~ = I, B~ = 0;
 // repeat: LS fit of A_k y_i + B_k = y_i / |y_i|, y_i <- A_k y_i + B_k, A~ <- A_k A~,
 // B~ <- A_k B~ + B_k. Corrected data: A~ x + B~ (unit sphere).
-bool dorveaux(const Points& x, int iterations, Matrix3d& A_tilde, Vector3d& B_tilde) {
+bool dorveaux(const Points& x, int iterations, bool start_at_mean, Matrix3d& A_tilde,
+              Vector3d& B_tilde) {
   Points y = x;
   A_tilde.setIdentity();
   B_tilde.setZero();
+  if (start_at_mean) {  // the course's later version: B~ = -mean(x), y = x + B~
+    for (const auto& v : x) B_tilde -= v;
+    B_tilde /= static_cast<double>(x.size());
+    for (auto& v : y) v += B_tilde;
+  }
   const Eigen::Index n = static_cast<Eigen::Index>(y.size());
   MatX D(n, 4);
   MatX T(n, 3);
@@ -471,7 +477,8 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
     Matrix3d At;
     Vector3d Bt;
     const int iters = std::clamp(opts.dorveaux_iterations, 1, 10000);
-    if (!dorveaux(x, iters, At, Bt) || std::abs(At.determinant()) < 1e-300) {
+    if (!dorveaux(x, iters, opts.dorveaux_start_at_mean, At, Bt) ||
+        std::abs(At.determinant()) < 1e-300) {
       r.error = "Dorveaux iteration diverged (degenerate data)";
       return r;
     }

@@ -40,6 +40,10 @@ struct EllipsoidFitOptions {
   // dorveaux: number of iterations (the lab used 20; more iterations get closer to the
   // algebraic optimum of that cost, never to the geometric one).
   int dorveaux_iterations = 20;
+  // dorveaux: start from B~ = -mean(x) (the course's later CalibrateEllipsoidData3D) instead
+  // of B~ = 0 (its first version). From 0, data whose offset is comparable to the field can
+  // collapse onto a small cap (a near-singular A with a small norm spread: a garbage fit).
+  bool dorveaux_start_at_mean = true;
   // best: samples whose residual exceeds this many robust standard deviations (1.4826 MAD)
   // are rejected and the fit repeated; raising it keeps more samples (less robust to
   // disturbances, slightly better with pure Gaussian noise).

@@ -1,0 +1,112 @@
+// `ahrs calibrate` and `ahrs sim tumble` end to end: files, JSON, calibration YAML loaded by
+// `ahrs replay`, plots, and the errors on bad input.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "ahrs/calibration/calibration_file.hpp"
+#include "ahrs/calibration/tumble_sim.hpp"
+#include "test_support.hpp"
+
+namespace ahrs::test {
+namespace {
+
+using nlohmann::json;
+
+TEST(CalibrateCli, SimTumbleThenEllipsoidRecoversTheTruth) {
+  TempDir dir;
+  const std::string raw = dir.file("tumble.csv"), truth = dir.file("truth.yaml"),
+                    cal = dir.file("cal.yaml");
+  auto r = run_ahrs({"sim", "tumble", "-o", raw, "--truth", truth, "--seed", "4", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json t = json::parse(r.out);
+  EXPECT_EQ(t["points"].get<int>(), 3000);
+  r = run_ahrs({"calibrate", "ellipsoid", raw, "--columns", "ax,ay,az,mx,my,mz", "--sensor", "mag",
+                "--field", "47.5", "-o", cal, "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j["A"].size(), 3u);
+  ASSERT_EQ(j["A"][0].size(), 3u);
+  const auto true_cal = calibration::load_calibration(truth);
+  const auto fitted = calibration::load_calibration(cal);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(j["b"][k].get<double>(), true_cal.mag.b[k], 0.0015 * 47.5);
+    EXPECT_NEAR(fitted.mag.b[k], j["b"][k].get<double>(), 1e-12);
+  }
+  // The symmetric fit equals the truth up to a rotation: A^T A agrees.
+  const Eigen::Matrix3d AtA = fitted.mag.A.transpose() * fitted.mag.A,
+                        TtT = true_cal.mag.A.transpose() * true_cal.mag.A;
+  EXPECT_LT((AtA - TtT).norm() / TtT.norm(), 0.005);
+  // The file is a calibration `ahrs replay` loads.
+  const std::string log = dir.file("log.csv");
+  ASSERT_EQ(run_ahrs({"sim", "-o", log, "--duration", "2"}).exit_code, 0);
+  r = run_ahrs({"replay", log, "--calibration", cal});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+}
+
+TEST(CalibrateCli, AlignFindsTheSimulatedMisalignment) {
+  TempDir dir;
+  const std::string raw = dir.file("tumble.csv");
+  ASSERT_EQ(
+      run_ahrs({"sim", "tumble", "-o", raw, "--misalignment", "3", "--noise", "0.002"}).exit_code,
+      0);
+  const auto r = run_ahrs({"calibrate", "align", raw, "--columns", "ax,ay,az,mx,my,mz", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_NEAR(j["angle_deg"].get<double>(), 3.0, 0.3);
+  EXPECT_LT(j["spread_after_deg"].get<double>(), 0.5 * j["spread_before_deg"].get<double>());
+}
+
+TEST(CalibrateCli, PlotsArePngFiles) {
+  TempDir dir;
+  const std::string raw = dir.file("t.csv");
+  ASSERT_EQ(run_ahrs({"sim", "tumble", "-o", raw, "--points", "500"}).exit_code, 0);
+  const auto r = run_ahrs({"calibrate", "ellipsoid", raw, "--columns", "ax,ay,az,mx,my,mz",
+                           "--sensor", "mag", "--plot", dir.file("plots")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"norm_histogram.png", "projections.png"}) {
+    const auto p = dir.path() / "plots" / f;
+    ASSERT_TRUE(std::filesystem::exists(p)) << p;
+    EXPECT_EQ(read_file(p.string()).substr(1, 3), "PNG");
+  }
+  setenv("AHRS_GNUPLOT", "/nonexistent/gnuplot", 1);
+  const auto missing = run_ahrs({"calibrate", "ellipsoid", raw, "--columns", "ax,ay,az,mx,my,mz",
+                                 "--sensor", "mag", "--plot", dir.file("plots2")});
+  unsetenv("AHRS_GNUPLOT");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.err.find("gnuplot"), std::string::npos) << missing.err;
+}
+
+TEST(CalibrateCli, BadInputGivesAClearError) {
+  TempDir dir;
+  auto expect_error = [](const std::vector<std::string>& args, const std::string& text) {
+    const auto r = run_ahrs(args);
+    EXPECT_NE(r.exit_code, 0);
+    EXPECT_NE(r.err.find(text), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty());
+  };
+  write_file(dir.file("few.csv"), "1,2,3\n4,5,6\n7,8,10\n");
+  expect_error({"calibrate", "ellipsoid", dir.file("few.csv")}, "too few points");
+  write_file(dir.file("four.csv"), "1,2,3,4\n5,6,7,8\n");
+  expect_error({"calibrate", "ellipsoid", dir.file("four.csv")}, "--columns");
+  write_file(dir.file("ragged.csv"), "1,2,3\n4,5,6\n7,8\n9,10,11\n");
+  expect_error({"calibrate", "ellipsoid", dir.file("ragged.csv")}, "ragged.csv:3");
+  std::string nan_rows;
+  for (int i = 0; i < 50; ++i)
+    nan_rows += std::to_string(i) + "," + (i == 7 ? "nan" : "1") + ",2\n";
+  write_file(dir.file("nan.csv"), nan_rows);
+  expect_error({"calibrate", "ellipsoid", dir.file("nan.csv")}, "nan.csv:8");
+  std::string plane;
+  for (int i = 0; i < 100; ++i)
+    plane += std::to_string(100 * std::cos(0.1 * i)) + "," +
+             std::to_string(80 * std::sin(0.1 * i)) + ",5\n";
+  write_file(dir.file("plane.csv"), plane);
+  expect_error({"calibrate", "ellipsoid", dir.file("plane.csv")}, "plane");
+  expect_error({"calibrate", "gyro-scale", dir.file("few.csv")}, "--rate");
+}
+
+}  // namespace
+}  // namespace ahrs::test

@@ -1,0 +1,158 @@
+// `ahrs calibrate` on the lab's own recordings (../shared/data/ece167), expected values
+// computed independently here from the raw counts.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "ahrs/calibration/ellipse2d.hpp"
+#include "ahrs/drivers/log_io.hpp"
+#include "test_support.hpp"
+
+namespace ahrs::test {
+namespace {
+
+using nlohmann::json;
+
+std::string lab(const std::string& f) {
+  return (ece167_dir() / f).string();
+}
+
+json run_json(const std::vector<std::string>& args) {
+  const auto r = run_ahrs(args);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return r.exit_code == 0 ? json::parse(r.out) : json::object();
+}
+
+// Rows of integer counts; a row with an empty field is skipped (the Z file's last line).
+std::vector<std::array<double, 3>> counts(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::array<double, 3>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::array<double, 3> v{};
+    std::stringstream ss(line);
+    std::string f;
+    int k = 0;
+    bool ok = true;
+    while (std::getline(ss, f, ',') && k < 3) {
+      if (f.empty()) ok = false;
+      v[static_cast<std::size_t>(k++)] = ok ? std::stod(f) : 0.0;
+    }
+    if (ok && k == 3) rows.push_back(v);
+  }
+  return rows;
+}
+
+TEST(CalibrateLab, Ellipse2dReproducesTheReport) {
+  const auto t = drivers::read_numeric_csv(lab("ellipse_xy.csv"));
+  std::vector<Eigen::Vector2d> p;
+  for (const auto& r : t.rows) p.emplace_back(r[0], r[1]);
+  const auto f = calibration::fit_ellipse2d(p);
+  EXPECT_NEAR(f.k[0], 0.7923, 5e-5);
+  EXPECT_NEAR(f.k[1], 0.2658, 5e-5);
+  EXPECT_NEAR(f.k[2], -0.1801, 5e-5);
+  EXPECT_NEAR(f.k[3], 1.0349, 5e-5);
+  EXPECT_NEAR(f.a, 1.1056, 5e-5);
+  EXPECT_NEAR(f.b, 2.1445, 5e-5);
+  EXPECT_NEAR(f.x0, 0.3962, 5e-5);
+  EXPECT_NEAR(f.y0, -0.3388, 5e-5);
+  const json j = run_json({"calibrate", "ellipse2d", lab("ellipse_xy.csv"), "--json"});
+  EXPECT_NEAR(j["a"].get<double>(), 1.1056, 5e-5);
+  EXPECT_NEAR(j["y0"].get<double>(), -0.3388, 5e-5);
+  EXPECT_NEAR(j["k"][3].get<double>(), 1.0349, 5e-5);
+}
+
+TEST(CalibrateLab, GyroBiasIsTheMeanOfTheStaticFile) {
+  const auto rows = counts(lab("GYRO_DATA.csv"));
+  std::array<double, 3> mean{};
+  for (const auto& r : rows)
+    for (int k = 0; k < 3; ++k) mean[static_cast<std::size_t>(k)] += r[static_cast<std::size_t>(k)];
+  for (auto& m : mean) m /= static_cast<double>(rows.size());
+  const json j =
+      run_json({"calibrate", "gyro-bias", lab("GYRO_DATA.csv"), "--rate", "50", "--json"});
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(j["bias_counts"][k].get<double>(), mean[k], 1e-9);
+    // b in rad/s: counts / 131 LSB/(deg/s) in rad/s.
+    EXPECT_NEAR(j["b"][k].get<double>(), mean[k] / 131.0 * M_PI / 180.0, 1e-12);
+  }
+  EXPECT_EQ(j["samples"].get<std::size_t>(), rows.size());
+}
+
+// Independent estimate of the turn amplitude: integrate at 50 Hz, take the rest samples, and
+// split their angles into the +A, 0 and -A plateaus; A = (mean(+) - mean(-)) / 2.
+double plateau_amplitude_counts_s(const std::string& file, int axis,
+                                  const std::array<double, 3>& bias) {
+  const auto rows = counts(file);
+  std::vector<double> w, angle;
+  double acc = 0.0, peak = 0.0;
+  for (const auto& r : rows) {
+    w.push_back(r[static_cast<std::size_t>(axis)] - bias[static_cast<std::size_t>(axis)]);
+    acc += w.back() * 0.02;
+    angle.push_back(acc);
+    peak = std::max(peak, std::abs(acc));
+  }
+  double hi = 0.0, lo = 0.0;
+  int nh = 0, nl = 0;
+  for (std::size_t i = 5; i + 5 < w.size(); ++i) {
+    bool rest = true;
+    for (std::size_t j = i - 5; j <= i + 5; ++j) rest = rest && std::abs(w[j]) < 150.0;
+    if (!rest) continue;
+    if (angle[i] > peak / 2) hi += angle[i], ++nh;
+    if (angle[i] < -peak / 2) lo += angle[i], ++nl;
+  }
+  return (hi / nh - lo / nl) / 2.0;
+}
+
+TEST(CalibrateLab, GyroScaleAtTheTrue50HzRate) {
+  const auto still = counts(lab("part6_rawgyro.csv"));
+  std::array<double, 3> bias{};
+  for (const auto& r : still)
+    for (std::size_t k = 0; k < 3; ++k) bias[k] += r[k] / static_cast<double>(still.size());
+  const json j = run_json({"calibrate", "gyro-scale", "--bias", lab("part6_rawgyro.csv"), "--rate",
+                           "50", "--angle", "90", lab("part6_gyroX90.csv"),
+                           lab("part6_gyroY90.csv"), lab("part6_gyroZ90.csv"), "--json"});
+  ASSERT_TRUE(j.contains("axes"));
+  for (auto [name, file, axis] :
+       {std::tuple{"y", "part6_gyroY90.csv", 1}, std::tuple{"z", "part6_gyroZ90.csv", 2}}) {
+    const double expected = plateau_amplitude_counts_s(lab(file), axis, bias) / 90.0;
+    const double got = j["axes"][name]["lsb_per_dps"].get<double>();
+    EXPECT_NEAR(got, expected, 0.02 * expected) << name;
+    EXPECT_GT(got, 120.0) << name;  // near the datasheet's 131, not the lab's 400..1000
+    EXPECT_LT(got, 145.0) << name;
+    EXPECT_GE(j["axes"][name]["used_turns"].get<int>(), 4) << name;
+  }
+  // x saturates at +-250 deg/s in some turns: those are flagged and not used.
+  const auto& x = j["axes"]["x"];
+  int saturated = 0;
+  for (const auto& t : x["turns"]) saturated += t["saturated"].get<bool>();
+  EXPECT_GE(saturated, 1);
+  EXPECT_NEAR(x["lsb_per_dps"].get<double>(), 131.0, 0.1 * 131.0);
+}
+
+TEST(CalibrateLab, TumbleBestHasTheSmallestNormSpread) {
+  for (const char* sensor : {"mag", "accel"}) {
+    const std::string file =
+        std::string(sensor) == "mag" ? "part8_tumble_mag_2min.csv" : "part8_tumble_accel_3min.csv";
+    const auto r = run_ahrs({"calibrate", "ellipsoid", lab(file), "--sensor", sensor, "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json j = json::parse(r.out);
+    const auto& s = j["norm_spread"];
+    EXPECT_LT(s["best"].get<double>(), s["dorveaux"].get<double>()) << sensor;
+    EXPECT_LT(s["best"].get<double>(), s["minmax"].get<double>()) << sensor;
+    EXPECT_LT(s["best"].get<double>(), s["before"].get<double>()) << sensor;
+    EXPECT_NE(r.err.find("minmax"), std::string::npos);
+    EXPECT_NE(r.err.find("dorveaux"), std::string::npos);
+    if (std::string(sensor) == "accel") {
+      EXPECT_EQ(j["saturated"].get<int>(), 24);  // rows at +-32768 in the lab's file
+      EXPECT_GT(j["moving"].get<int>(), 0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ahrs::test
