@@ -489,9 +489,10 @@ PipelineStats Pipeline::run() {
   const TimeNs wall0 = monotonic_now_ns();
   std::exception_ptr error;
   try {
-    if (m.o.speed == 0.0)
+    if (m.o.speed == 0.0) {
+      m.o.measure_latency = false;  // inline: no queues, nothing to measure
       m.run_inline();
-    else
+    } else
       m.run_threaded();
   } catch (...) {
     error = std::current_exception();

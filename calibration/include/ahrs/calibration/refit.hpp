@@ -30,10 +30,10 @@ namespace ahrs::calibration {
 struct RefitParams {
   bool enabled = false;
   double period_s = 5.0;
-  double window_s = 20.0;
+  double window_s = 30.0;
   double min_interval_s = 0.05;
   unsigned per_cell = 4;
-  double min_coverage = 0.45;
+  double min_coverage = 0.25;
   double max_residual_fraction = 0.03;
   double max_offset_uT = 500.0;
   double min_gain = 0.3;

@@ -1,0 +1,194 @@
+// ahrs bench replay LOG: end-to-end replay throughput (read, calibrate, filter, write every
+// estimate) through the pipeline's max-speed path, next to only reading the same file in the
+// same run. ahrs bench live: the threaded pipeline from the simulated IMU at its live pace,
+// reporting drops, queue high-water marks and the sample-to-estimate latency.
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include <spdlog/spdlog.h>
+
+#include "ahrs/core/error.hpp"
+#include "ahrs/drivers/binary_log.hpp"
+#include "ahrs/drivers/sim_imu.hpp"
+#include "commands.hpp"
+#include "json_out.hpp"
+#include "pipeline.hpp"
+#include "runner.hpp"
+
+namespace ahrs::app {
+
+Json pipeline_stats_json(const PipelineStats& st);  // cmd_run.cpp
+
+namespace {
+
+// Every estimate as a raw AttitudeRecord (80 bytes), buffered: the cheapest honest "write".
+class BinaryEstimateSink final : public OutputSink {
+ public:
+  explicit BinaryEstimateSink(const std::string& path) : path_(path), buf_(1 << 20) {
+    f_ = std::fopen(path.c_str(), "wb");
+    if (!f_) throw Error(path + ": cannot create");
+  }
+  ~BinaryEstimateSink() override {
+    if (f_) std::fclose(f_);
+  }
+  void on_attitude(const AttitudeRecord& a, const ImuSample&) override {
+    if (used_ + sizeof a > buf_.size()) flush();
+    std::memcpy(buf_.data() + used_, &a, sizeof a);
+    used_ += sizeof a;
+    ++count_;
+  }
+  void close() override {
+    flush();
+    std::fflush(f_);
+  }
+  std::uint64_t count() const { return count_; }
+
+ private:
+  void flush() {
+    if (used_ && std::fwrite(buf_.data(), 1, used_, f_) != used_)
+      throw Error(path_ + ": write failed");
+    used_ = 0;
+  }
+  std::string path_;
+  std::FILE* f_ = nullptr;
+  std::vector<char> buf_;
+  std::size_t used_ = 0;
+  std::uint64_t count_ = 0;
+};
+
+struct ReplayBench {
+  std::uint64_t samples = 0;
+  double read_s = 0.0, end_to_end_s = 0.0;
+};
+
+void register_bench_replay(CLI::App& app) {
+  CLI::App* bench = app.get_subcommand("bench");
+  struct Opts {
+    std::string log, config, filter, out;
+    int repeat = 1;
+    bool no_mag = false, json = false;
+    double duration_s = 600.0, rate_hz = 1000.0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = bench->add_subcommand(
+      "replay",
+      "Replay throughput: read+calibrate+filter+write every estimate vs only reading the log");
+  cmd->add_option("log", o->log, "log to replay (binary or CSV)")->required();
+  cmd->add_option("--config", o->config, "configuration YAML");
+  cmd->add_option("--filter", o->filter, "filter name (overrides fusion.filter)");
+  cmd->add_flag("--no-mag", o->no_mag, "6D: ignore the magnetometer");
+  cmd->add_option("-o,--output", o->out,
+                  "where the estimates go (raw AttitudeRecords; default: a temporary file next "
+                  "to the log, removed afterwards)");
+  cmd->add_option("--repeat", o->repeat, "runs of each measurement; the fastest is reported")
+      ->check(CLI::Range(1, 20));
+  cmd->add_flag("--json", o->json, "print the result as one JSON object on stdout");
+  cmd->callback([o] {
+    AppConfig cfg = load_app_config(o->config);
+    if (!o->filter.empty()) cfg.fusion.filter = o->filter;
+    if (o->no_mag) cfg.fusion.use_mag = false;
+    cfg.pipeline.refit.enabled = false;
+    const auto cal = load_calibration_or_identity(cfg.calibration.file);
+    const std::string out = o->out.empty() ? o->log + ".bench-estimates.tmp" : o->out;
+    ReplayBench best;
+    best.read_s = best.end_to_end_s = 1e300;
+    for (int k = 0; k < o->repeat; ++k) {
+      // Only reading.
+      {
+        auto log = drivers::open_log(o->log);
+        ImuSample s;
+        std::uint64_t n = 0;
+        double checksum = 0.0;
+        const TimeNs t0 = monotonic_now_ns();
+        while (log->next(s)) {
+          ++n;
+          checksum += s.gyro_rad_s[0];
+        }
+        const double dt = seconds_from_ns(monotonic_now_ns() - t0);
+        best.read_s = std::min(best.read_s, dt);
+        best.samples = n;
+        if (checksum == 12345.678) spdlog::debug("checksum");  // keep the loop honest
+      }
+      // End to end, through the pipeline's inline (max speed) path.
+      {
+        auto log = drivers::open_log(o->log);
+        auto filter = fusion::make_filter(cfg.fusion);
+        BinaryEstimateSink sink(out);
+        PipelineOptions po;
+        po.speed = 0.0;
+        po.measure_latency = false;
+        Pipeline pipeline(*log, cal, *filter, {&sink}, nullptr, cfg.pipeline, po);
+        const TimeNs t0 = monotonic_now_ns();
+        const PipelineStats st = pipeline.run();
+        const double dt = seconds_from_ns(monotonic_now_ns() - t0);
+        best.end_to_end_s = std::min(best.end_to_end_s, dt);
+        if (st.samples_out != best.samples || sink.count() != best.samples)
+          throw Error(o->log + ": end-to-end run saw " + std::to_string(st.samples_out) +
+                      " samples, reading alone " + std::to_string(best.samples));
+      }
+    }
+    if (o->out.empty()) std::filesystem::remove(out);
+    const double n = static_cast<double>(best.samples);
+    const double read_rate = n / best.read_s, e2e_rate = n / best.end_to_end_s;
+    spdlog::info(
+        "{}: {} samples; read only {:.3f} s ({:.2f} M samples/s); end to end {:.3f} s ({:.2f} M "
+        "samples/s); read share {:.0f} %",
+        o->log, best.samples, best.read_s, read_rate * 1e-6, best.end_to_end_s, e2e_rate * 1e-6,
+        100.0 * best.read_s / best.end_to_end_s);
+    if (o->json)
+      print_json(Json{{"log", o->log},
+                      {"format", drivers::is_binary_log(o->log) ? "binary" : "csv"},
+                      {"filter", cfg.fusion.filter},
+                      {"samples", best.samples},
+                      {"read_only_s", best.read_s},
+                      {"read_only_samples_per_s", read_rate},
+                      {"end_to_end_s", best.end_to_end_s},
+                      {"end_to_end_samples_per_s", e2e_rate},
+                      {"read_share", best.read_s / best.end_to_end_s}});
+  });
+
+  auto* live = bench->add_subcommand(
+      "live",
+      "Live pipeline from the simulated IMU at its real pace: drops, queue growth, latency");
+  live->add_option("--config", o->config, "configuration YAML (its sim section is the model)");
+  live->add_option("--duration", o->duration_s, "length [s] of wall time (= sensor time)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  live->add_option("--rate", o->rate_hz, "sample rate [Hz]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  live->add_flag("--json", o->json, "print the result as one JSON object on stdout");
+  live->callback([o] {
+    AppConfig cfg = load_app_config(o->config);
+    cfg.sim.rate_hz = o->rate_hz;
+    cfg.sim.duration_s = o->duration_s;
+    cfg.sim.mag.rate_hz = std::min(cfg.sim.mag.rate_hz, o->rate_hz);
+    const auto cal = load_calibration_or_identity(cfg.calibration.file);
+    auto filter = fusion::make_filter(cfg.fusion);
+    drivers::SimImu sim(cfg.sim);
+    PipelineOptions po;
+    po.speed = 1.0;
+    po.pace = true;
+    Pipeline pipeline(sim, cal, *filter, {}, nullptr, cfg.pipeline, po);
+    const PipelineStats st = pipeline.run();
+    spdlog::info(
+        "bench live: {} samples at {} Hz over {:.1f} s; drops {} in / {} out; queue high water "
+        "{} / {} (capacity {} / {}); latency p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us",
+        st.samples_out, o->rate_hz, st.wall_s, st.input_drops, st.output_drops, st.input_high_water,
+        st.output_high_water, cfg.pipeline.input_queue, cfg.pipeline.output_queue,
+        st.latency_p50_us, st.latency_p99_us, st.latency_max_us);
+    if (o->json) {
+      Json j = pipeline_stats_json(st);
+      j["rate_hz"] = o->rate_hz;
+      print_json(j);
+    }
+  });
+}
+
+}  // namespace
+
+AHRS_REGISTER_COMMAND(85, register_bench_replay);
+
+}  // namespace ahrs::app
