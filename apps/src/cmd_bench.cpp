@@ -102,8 +102,7 @@ void register_bench(CLI::App& app) {
         try {
           auto log = drivers::open_log((std::filesystem::path(o->dir) / trials[i].file).string());
           auto filter = fusion::make_filter(cfg.fusion);
-          results[i] =
-              replay_log(*log, identity, *filter, nullptr, EarthFrame::kEnu).rmse_movement;
+          results[i] = replay_log(*log, identity, *filter, nullptr, EarthFrame::kEnu).rmse_movement;
           if (results[i].count() == 0)
             errors[i] = trials[i].file + ": no scored samples (movement with truth)";
         } catch (const std::exception& e) {

@@ -14,11 +14,15 @@ namespace {
 using QuatMap = Eigen::Map<Quat>;
 using ConstQuatMap = Eigen::Map<const Quat>;
 
-double sq(double x) { return x * x; }
+double sq(double x) {
+  return x * x;
+}
 
 }  // namespace
 
-AhrsFilter::AhrsFilter(const AhrsParams& params) : p_(params) { reset(); }
+AhrsFilter::AhrsFilter(const AhrsParams& params) : p_(params) {
+  reset();
+}
 
 void AhrsFilter::reset() {
   s_ = State{};
@@ -142,8 +146,8 @@ void AhrsFilter::update_gyro(const Vector3d& gyro_body_rad_s, double dt_s) {
   // Rest detection, gyro part: deviation from the low-passed rate, and a low-passed rate no
   // larger than a plausible bias.
   if (p_.rest_bias_estimation || p_.mag_disturbance_rejection) {
-    const auto& lp = s_.rest_gyro_lp.step(gyro_body_rad_s.data(), c_.rest, p_.rest_filter_tau_s,
-                                          dt_s);
+    const auto& lp =
+        s_.rest_gyro_lp.step(gyro_body_rad_s.data(), c_.rest, p_.rest_filter_tau_s, dt_s);
     const Vector3d lp_v(lp[0], lp[1], lp[2]);
     const double clip = p_.bias_clip_dps * kDegToRad;
     if ((gyro_body_rad_s - lp_v).squaredNorm() >= sq(p_.rest_th_gyro_dps * kDegToRad) ||
@@ -152,7 +156,8 @@ void AhrsFilter::update_gyro(const Vector3d& gyro_body_rad_s, double dt_s) {
       s_.rest = false;
     }
   }
-  s_.gyro_ms_rad2_s2 += (dt_s / p_.tau_acc_s) * (gyro_body_rad_s.squaredNorm() - s_.gyro_ms_rad2_s2);
+  s_.gyro_ms_rad2_s2 +=
+      (dt_s / p_.tau_acc_s) * (gyro_body_rad_s.squaredNorm() - s_.gyro_ms_rad2_s2);
   // Strapdown integration: q_gyro <- q_gyro * exp((w - b) dt / 2)
   QuatMap q_gyro(s_.q_gyro_from_body_xyzw.data());
   integrate_gyro(q_gyro, gyro_body_rad_s - eig(s_.bias_rad_s), dt_s);
@@ -166,10 +171,8 @@ void AhrsFilter::update_gyro(const Vector3d& gyro_body_rad_s, double dt_s) {
 void AhrsFilter::update_accel(const Vector3d& acc_body_m_s2, double dt_s) {
   // Rest detection, accel part.
   if (p_.rest_bias_estimation) {
-    const auto& lp =
-        s_.rest_acc_lp.step(acc_body_m_s2.data(), c_.rest, p_.rest_filter_tau_s, dt_s);
-    if ((acc_body_m_s2 - Vector3d(lp[0], lp[1], lp[2])).squaredNorm() >=
-        sq(p_.rest_th_acc_m_s2)) {
+    const auto& lp = s_.rest_acc_lp.step(acc_body_m_s2.data(), c_.rest, p_.rest_filter_tau_s, dt_s);
+    if ((acc_body_m_s2 - Vector3d(lp[0], lp[1], lp[2])).squaredNorm() >= sq(p_.rest_th_acc_m_s2)) {
       s_.rest_s = 0.0;
       s_.rest = false;
     } else {

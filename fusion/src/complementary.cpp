@@ -42,8 +42,8 @@ void ComplementaryFilter::update(const ImuSample& s) {
   s_.out_t_ns = s.t_ns;
 
   const bool has_acc = s.has(kHasAccel) && !zero3(s.accel_m_s2);
-  const bool has_mag = p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) &&
-                       finite3(s.mag_uT) && !zero3(s.mag_uT);
+  const bool has_mag =
+      p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) && finite3(s.mag_uT) && !zero3(s.mag_uT);
   Eigen::Map<Quat> q(s_.q_earth_from_body_xyzw.data());
   if (!s_.initialised) {
     if (!has_acc) return;
@@ -79,7 +79,8 @@ void ComplementaryFilter::update(const ImuSample& s) {
     a_mean += k_rest * (a - a_mean);
     const double clip = p_.bias_clip_dps * kDegToRad;
     const bool still = (g - g_mean).norm() < p_.rest_gyro_dps * kDegToRad &&
-                       (a - a_mean).norm() < p_.rest_acc_m_s2 && g_mean.cwiseAbs().maxCoeff() < clip;
+                       (a - a_mean).norm() < p_.rest_acc_m_s2 &&
+                       g_mean.cwiseAbs().maxCoeff() < clip;
     s_.rest_s = still ? s_.rest_s + dt_s : 0.0;
     if (s_.rest_s >= p_.rest_min_s) {
       bias += gain_from_tau(p_.bias_tau_s, dt_s) * (g_mean - bias);

@@ -53,8 +53,8 @@ void MahonyFilter::update(const ImuSample& s) {
   s_.out_t_ns = s.t_ns;
 
   const bool has_acc = s.has(kHasAccel) && !zero3(s.accel_m_s2);
-  const bool has_mag = p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) &&
-                       finite3(s.mag_uT) && !zero3(s.mag_uT);
+  const bool has_mag =
+      p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) && finite3(s.mag_uT) && !zero3(s.mag_uT);
   Quat q = Eigen::Map<Quat>(s_.q_earth_from_body_xyzw.data());
   if (!s_.initialised) {
     if (!has_acc) return;

@@ -78,7 +78,9 @@ void print(const std::string& what, const std::vector<double>& v) {
   std::printf("\n");
 }
 
-TEST(BroadAccuracy, HasTheFourteenTrials) { ASSERT_EQ(trials().size(), 14u); }
+TEST(BroadAccuracy, HasTheFourteenTrials) {
+  ASSERT_EQ(trials().size(), 14u);
+}
 
 TEST(BroadAccuracy, DefaultFilterBeatsVqf9D) {
   const auto r = score("ahrs", true);

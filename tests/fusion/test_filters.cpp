@@ -31,8 +31,8 @@ drivers::SimParams moving(double duration_s = 40.0) {
 // Startup: whatever the first attitude (upside down included), each filter is within 2 deg of
 // the truth 2 s after its first sample, in 9D, heading included.
 TEST(FilterStartup, ConvergesFromAnyAttitudeWithinTwoSeconds) {
-  const double attitudes[][3] = {{0, 0, 30}, {180, 0, -120}, {90, 45, 170}, {-150, -60, 10},
-                                 {179.9, 0.1, 0}};
+  const double attitudes[][3] = {
+      {0, 0, 30}, {180, 0, -120}, {90, 45, 170}, {-150, -60, 10}, {179.9, 0.1, 0}};
   for (const auto& name : all_filters()) {
     for (const auto& a : attitudes) {
       drivers::SimParams p;
@@ -128,8 +128,7 @@ TEST(FilterBias, MahonyIntegralLearnsAConstantBias) {
   auto f = std::make_unique<fusion::MahonyFilter>(mp);
   ImuSample s;
   while (sim.next(s)) f->update(s);
-  const Eigen::Vector3d err =
-      eig(f->estimate().gyro_bias_rad_s) - eig(sim.true_gyro_bias_rad_s());
+  const Eigen::Vector3d err = eig(f->estimate().gyro_bias_rad_s) - eig(sim.true_gyro_bias_rad_s());
   EXPECT_LT(err.norm() / kDeg, 0.1);
 }
 
@@ -222,7 +221,9 @@ TEST(FilterGuards, AntiparallelAccelAndMagConverge) {
 
 // Per filter: how close to the truth the sim tests require (the classic filters carry the
 // initial bias for longer: tilt error ~ bias * tau_acc).
-double tolerance_deg(const std::string& name) { return name == "ahrs" ? 1.0 : 6.0; }
+double tolerance_deg(const std::string& name) {
+  return name == "ahrs" ? 1.0 : 6.0;
+}
 
 // Save, restore into a fresh filter (even on a new clock): it resumes with the same attitude and
 // learned bias, and on the same samples gives the same estimates.
@@ -334,8 +335,8 @@ TEST(FilterModes, MagnetometerNeverTiltsRollPitch) {
       f9->update(s);
       f6->update(s);
       mag_used = mag_used || (f9->estimate().flags & af::kMagUsed);
-      max_diff = std::max(max_diff, std::abs(error_of(*f9, s).inclination -
-                                             error_of(*f6, s).inclination));
+      max_diff =
+          std::max(max_diff, std::abs(error_of(*f9, s).inclination - error_of(*f6, s).inclination));
     }
     EXPECT_TRUE(mag_used) << name;
     EXPECT_LT(max_diff, 1e-6 * kDeg) << name;

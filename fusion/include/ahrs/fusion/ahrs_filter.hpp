@@ -55,10 +55,10 @@ struct AhrsParams {
   double bias_sigma_mag_dps = 0.0;
 
   // Rest detection: all conditions held for rest_min_s.
-  double rest_min_s = 1.5;           // raising it needs longer stillness before bias learning
-  double rest_filter_tau_s = 0.5;    // low-pass of gyro and accel for the rest test [s]
-  double rest_th_gyro_dps = 2.0;     // max gyro deviation from its low-pass [deg/s]
-  double rest_th_acc_m_s2 = 0.5;     // max accel deviation from its low-pass [m/s^2]
+  double rest_min_s = 1.5;         // raising it needs longer stillness before bias learning
+  double rest_filter_tau_s = 0.5;  // low-pass of gyro and accel for the rest test [s]
+  double rest_th_gyro_dps = 2.0;   // max gyro deviation from its low-pass [deg/s]
+  double rest_th_acc_m_s2 = 0.5;   // max accel deviation from its low-pass [m/s^2]
 
   // Taps: an accel sample whose specific force differs from the low-passed one by more than this
   // is left out of the inclination low-pass [m/s^2] (0 disables). Raising it rejects fewer.
@@ -66,16 +66,16 @@ struct AhrsParams {
 
   // Magnetic disturbance detection.
   bool mag_disturbance_rejection = true;
-  double mag_current_tau_s = 0.05;      // low-pass of the current norm and dip [s]
-  double mag_ref_tau_s = 20.0;          // adaptation of the reference norm and dip [s]
-  double mag_norm_th = 0.1;             // allowed relative norm deviation (0.1 = 10 %)
-  double mag_dip_th_deg = 10.0;         // allowed dip deviation [deg]
-  double mag_new_time_s = 20.0;         // stable new field needed to accept it [s]
-  double mag_new_first_time_s = 5.0;    // same, for the first field after start [s]
-  double mag_new_min_gyro_dps = 20.0;   // only motion at least this fast counts for acceptance
-  double mag_min_undisturbed_s = 0.5;   // undisturbed time before the mag is trusted again [s]
-  double mag_max_rejection_s = 60.0;    // longest full rejection, then reduced gain [s]
-  double mag_rejection_factor = 2.0;    // gain divisor after max rejection; recovery speed
+  double mag_current_tau_s = 0.05;     // low-pass of the current norm and dip [s]
+  double mag_ref_tau_s = 20.0;         // adaptation of the reference norm and dip [s]
+  double mag_norm_th = 0.1;            // allowed relative norm deviation (0.1 = 10 %)
+  double mag_dip_th_deg = 10.0;        // allowed dip deviation [deg]
+  double mag_new_time_s = 20.0;        // stable new field needed to accept it [s]
+  double mag_new_first_time_s = 5.0;   // same, for the first field after start [s]
+  double mag_new_min_gyro_dps = 20.0;  // only motion at least this fast counts for acceptance
+  double mag_min_undisturbed_s = 0.5;  // undisturbed time before the mag is trusted again [s]
+  double mag_max_rejection_s = 60.0;   // longest full rejection, then reduced gain [s]
+  double mag_rejection_factor = 2.0;   // gain divisor after max rejection; recovery speed
   // Range of the geomagnetic field's magnitude on Earth (WMM: about 22 to 67 uT) [uT]. A field
   // outside it cannot be the earth field (a magnet, a wrong calibration) and is never used for
   // heading. Widening it lets more disturbed fields through; 0 and a huge max disable the test.
@@ -147,8 +147,8 @@ struct AhrsParams {
       config::Range{0.0, 180.0});
     v("mag_new_time_s", mag_new_time_s, "stable new field needed before it is accepted [s]",
       config::Range{0.0, 1e5});
-    v("mag_new_first_time_s", mag_new_first_time_s,
-      "same for the first field after start [s]", config::Range{0.0, 1e5});
+    v("mag_new_first_time_s", mag_new_first_time_s, "same for the first field after start [s]",
+      config::Range{0.0, 1e5});
     v("mag_new_min_gyro_dps", mag_new_min_gyro_dps,
       "only motion this fast counts towards accepting a new field [deg/s]",
       config::Range{0.0, 1e4});

@@ -17,23 +17,23 @@
 namespace ahrs::fusion {
 
 struct ComplementaryParams {
-  double tau_acc_s = 5.0;     // raising it trusts the gyro longer against accel tilt
-  double tau_mag_s = 6.0;     // raising it rejects short magnetic disturbances better
-  double init_s = 2.0;        // startup phase with fast corrections [s]
-  double init_tau_s = 0.2;    // time constant during startup [s]
+  double tau_acc_s = 5.0;       // raising it trusts the gyro longer against accel tilt
+  double tau_mag_s = 6.0;       // raising it rejects short magnetic disturbances better
+  double init_s = 2.0;          // startup phase with fast corrections [s]
+  double init_tau_s = 0.2;      // time constant during startup [s]
   double acc_trust_norm = 0.1;  // accel trusted fully while | |a|/g - 1 | is below this
   double acc_trust_deg = 10.0;  // ...and while it disagrees with the estimate by less than this
   // After this long without a tilt correction the accel is trusted again until the estimate
   // agrees with it (so a wrong attitude is always recovered) [s].
   double acc_max_reject_s = 10.0;
-  double mag_min_uT = 20.0;   // fields outside [min, max] are not the earth field [uT]
+  double mag_min_uT = 20.0;  // fields outside [min, max] are not the earth field [uT]
   double mag_max_uT = 70.0;
-  double rest_gyro_dps = 1.0;   // rest: gyro within this of its mean [deg/s]
-  double rest_acc_m_s2 = 0.3;   // rest: accel within this of its mean [m/s^2]
-  double rest_min_s = 1.0;      // stillness needed before the bias is learned [s]
-  double bias_tau_s = 5.0;      // averaging time of the gyro at rest [s]
-  double bias_clip_dps = 5.0;   // largest bias learned [deg/s]
-  double max_dt_s = 1.0;        // longer gaps are not integrated [s]
+  double rest_gyro_dps = 1.0;  // rest: gyro within this of its mean [deg/s]
+  double rest_acc_m_s2 = 0.3;  // rest: accel within this of its mean [m/s^2]
+  double rest_min_s = 1.0;     // stillness needed before the bias is learned [s]
+  double bias_tau_s = 5.0;     // averaging time of the gyro at rest [s]
+  double bias_clip_dps = 5.0;  // largest bias learned [deg/s]
+  double max_dt_s = 1.0;       // longer gaps are not integrated [s]
   bool use_mag = true;
 
   template <class V>

@@ -44,8 +44,7 @@ void integrate_gyro(Q&& q_earth_from_body, const Eigen::Vector3d& w_body_rad_s, 
   if (rate <= 1e-300) return;
   const double half = 0.5 * rate * dt_s;
   const double s = std::sin(half) / rate;
-  const Quat dq(std::cos(half), s * w_body_rad_s.x(), s * w_body_rad_s.y(),
-                s * w_body_rad_s.z());
+  const Quat dq(std::cos(half), s * w_body_rad_s.x(), s * w_body_rad_s.y(), s * w_body_rad_s.z());
   q_earth_from_body = q_earth_from_body * dq;
   q_earth_from_body.normalize();
 }
@@ -97,8 +96,7 @@ struct LowPass2 {
 
   void reset() { *this = LowPass2{}; }
 
-  const std::array<double, N>& step(const double* x, const Butter2& c, double tau_s,
-                                    double dt_s) {
+  const std::array<double, N>& step(const double* x, const Butter2& c, double tau_s, double dt_s) {
     if (!running) {
       warmup_s += dt_s;
       for (int i = 0; i < N; ++i) sum[i] += x[i] * dt_s;
