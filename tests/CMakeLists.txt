@@ -44,3 +44,4 @@ if(TARGET test_pipeline)
 endif()
 ahrs_test(dds LIBS ahrs::drivers nlohmann_json::nlohmann_json LABELS dds)
 add_subdirectory(dds)  # test_dds helpers: the Cyclone DDS interop subscriber, cert script path
+ahrs_test(mpu9250 LIBS ahrs::drivers ahrs::fusion)

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <numbers>
 
 namespace ahrs::drivers::mpu9250 {
@@ -60,10 +59,7 @@ Mpu9250Emulator::Mpu9250Emulator(const SimParams& motion, const EmulatorOptions&
 }
 
 std::string Mpu9250Emulator::describe() const {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "emulator (%s, address 0x%02x)", opt_.spi ? "spi" : "i2c",
-                opt_.i2c_address);
-  return buf;
+  return opt_.spi ? "emulator (spi)" : "emulator (i2c)";
 }
 
 void Mpu9250Emulator::set_who_am_i(std::uint8_t value) {
