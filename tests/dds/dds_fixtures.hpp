@@ -66,6 +66,10 @@ class PacedPublisher {
   ~PacedPublisher() { stop(); }
   void stop() {
     stop_ = true;
+    join();
+  }
+  // Waits until max_samples are published.
+  void join() {
     if (thread_.joinable()) thread_.join();
   }
   std::uint64_t published() const { return published_; }

@@ -186,9 +186,10 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
     Child first(echo_args(domain, "ahrs/attitude", 1000000, 60), dir.path().string());
     // Let it receive for a while, then kill it without any chance to clean up.
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (first.out().size() < 20000 && std::chrono::steady_clock::now() < deadline)
+    auto lines_of = [](const std::string& s) { return std::count(s.begin(), s.end(), '\n'); };
+    while (lines_of(first.out()) < 1000 && std::chrono::steady_clock::now() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    EXPECT_GE(first.out().size(), 20000u) << "first subscriber never received\n" << first.err();
+    EXPECT_GE(lines_of(first.out()), 1000) << "first subscriber never received\n" << first.err();
     first.kill(SIGKILL);
     first.wait(5);
   }
@@ -197,7 +198,7 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   const auto lines = json_lines(second.out());
   ASSERT_EQ(lines.size(), 1000u);
   expect_consecutive_attitudes(lines, 1'000'000);
-  pub.stop();
+  pub.join();
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // The publisher kept its pace through the kill: a writer that blocked on the dead reader would

@@ -5,11 +5,13 @@
 #include <mutex>
 #include <set>
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <spdlog/spdlog.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 
 #include "ahrs/core/error.hpp"
 #include "ahrs_dds_default_qos.hpp"
@@ -66,6 +68,15 @@ void load_profiles(const DdsParams& params) {
   static std::mutex mutex;
   static std::set<std::string> loaded;
   std::lock_guard lock(mutex);
+  if (loaded.empty()) {
+    // Fast DDS logs to stdout by default; stdout is for results (ahrs echo --json), so all of
+    // its messages go to stderr.
+    namespace flog = eprosima::fastdds::dds;
+    auto to_stderr = std::make_unique<flog::StdoutErrConsumer>();
+    to_stderr->stderr_threshold(flog::Log::Kind::Info);
+    flog::Log::ClearConsumers();
+    flog::Log::RegisterConsumer(std::move(to_stderr));
+  }
   const std::string key = params.profiles_file.empty() ? "<builtin>" : params.profiles_file;
   if (loaded.contains(key)) return;
   ReturnCode_t rc;
@@ -116,9 +127,8 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
     udp->interfaceWhiteList = {"127.0.0.1"};
     builtin.metatrafficUnicastLocatorList.push_back(udp_locator("127.0.0.1", 0, "localhost"));
     for (int id = 0; id < params.localhost_participants; ++id)
-      builtin.initialPeersList.push_back(
-          udp_locator("127.0.0.1", ports.getUnicastPort(domain, static_cast<std::uint32_t>(id)),
-                      "localhost"));
+      builtin.initialPeersList.push_back(udp_locator(
+          "127.0.0.1", ports.getUnicastPort(domain, static_cast<std::uint32_t>(id)), "localhost"));
   } else if (params.scope == "network") {
     udp->interfaceWhiteList = params.network_interfaces;
     for (const auto& a : params.network_interfaces) udp_locator(a, 0, "dds.network_interfaces");
