@@ -76,8 +76,7 @@ int main(int argc, char** argv) {
         const sensor_msgs_msg_dds__Imu_* m = (const sensor_msgs_msg_dds__Imu_*)samples[0];
         const double q[4] = {m->orientation.x, m->orientation.y, m->orientation.z,
                              m->orientation.w};
-        const double av[3] = {m->angular_velocity.x, m->angular_velocity.y,
-                              m->angular_velocity.z};
+        const double av[3] = {m->angular_velocity.x, m->angular_velocity.y, m->angular_velocity.z};
         const double la[3] = {m->linear_acceleration.x, m->linear_acceleration.y,
                               m->linear_acceleration.z};
         printf("{\"sec\":%d,\"nanosec\":%u,\"frame_id\":\"%s\",", (int)m->header.stamp.sec,

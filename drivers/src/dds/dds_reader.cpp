@@ -68,6 +68,8 @@ std::uint32_t TopicReader::matched_writers() const {
   return static_cast<std::uint32_t>(status.current_count);
 }
 
-const std::string& TopicReader::topic() const { return impl_->topic; }
+const std::string& TopicReader::topic() const {
+  return impl_->topic;
+}
 
 }  // namespace ahrs::drivers::dds

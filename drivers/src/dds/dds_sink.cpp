@@ -1,6 +1,6 @@
 // The DDS output sink: the pipeline's records -> the five topics (docs/dds.md).
-#include <cmath>
 #include <spdlog/spdlog.h>
+#include <cmath>
 
 #include "ahrs/core/error.hpp"
 #include "ahrs/core/time.hpp"
@@ -98,9 +98,10 @@ class DdsSink final : public OutputSink {
     status_w_ = participant_->create_writer(kTopicStatus);
     imu_.header.frame_id = params.frame_id;
     mag_.header.frame_id = params.frame_id;
-    spdlog::info("DDS: publishing on domain {} ({} scope{}): ahrs/attitude, rt/imu/data, "
-                 "rt/imu/mag, ahrs/calibration, ahrs/status",
-                 params.domain_id, params.scope, params.security.enabled ? ", secure" : "");
+    spdlog::info(
+        "DDS: publishing on domain {} ({} scope{}): ahrs/attitude, rt/imu/data, "
+        "rt/imu/mag, ahrs/calibration, ahrs/status",
+        params.domain_id, params.scope, params.security.enabled ? ", secure" : "");
   }
   ~DdsSink() override { close(); }
 
@@ -196,8 +197,7 @@ class DdsSink final : public OutputSink {
   // sees (output rate, bias, calibration age).
   void own_status(const AttitudeRecord& a) {
     if (pipeline_reports_status_) return;
-    if (status_window_start_ns_ == 0 && status_window_count_ == 0)
-      status_window_start_ns_ = a.t_ns;
+    if (status_window_start_ns_ == 0 && status_window_count_ == 0) status_window_start_ns_ = a.t_ns;
     ++status_window_count_;
     const TimeNs span_ns = a.t_ns - status_window_start_ns_;
     if (span_ns < kNsPerS) return;

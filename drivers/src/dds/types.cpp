@@ -1,10 +1,10 @@
 // CDR (XCDR1, final extensibility) serialisation of the DDS messages, field for field in the
 // order of drivers/idl/*.idl. One field list per type (write_fields) drives both the writer and
 // the size count, so the announced size and the bytes cannot disagree.
-#include <cstring>
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
 #include <fastcdr/exceptions/Exception.h>
+#include <cstring>
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
 #include "ahrs/core/error.hpp"
@@ -76,9 +76,7 @@ class CdrReader {
 
 // ---- field lists (IDL order). M is T or const T.
 template <class A, class M>
-void fields(A& a, M& m)
-  requires std::is_same_v<std::remove_const_t<M>, AttitudeMsg>
-{
+void fields(A& a, M& m) requires std::is_same_v<std::remove_const_t<M>, AttitudeMsg> {
   a.put(m.sensor_stamp_ns);
   a.put(m.publish_stamp_ns);
   a.put(m.seq);
@@ -96,9 +94,7 @@ void fields(A& a, M& m)
 }
 
 template <class A, class M>
-void fields(A& a, M& m)
-  requires std::is_same_v<std::remove_const_t<M>, CalibrationMsg>
-{
+void fields(A& a, M& m) requires std::is_same_v<std::remove_const_t<M>, CalibrationMsg> {
   a.put(m.id);
   a.put(m.adopted_stamp_ns);
   a.put(m.publish_stamp_ns);
@@ -112,9 +108,7 @@ void fields(A& a, M& m)
 }
 
 template <class A, class M>
-void fields(A& a, M& m)
-  requires std::is_same_v<std::remove_const_t<M>, StatusMsg>
-{
+void fields(A& a, M& m) requires std::is_same_v<std::remove_const_t<M>, StatusMsg> {
   a.put(m.sensor_stamp_ns);
   a.put(m.publish_stamp_ns);
   a.put(m.input_rate_hz);
@@ -142,9 +136,7 @@ void header_fields(A& a, H& h) {
 }
 
 template <class A, class M>
-void fields(A& a, M& m)
-  requires std::is_same_v<std::remove_const_t<M>, ImuMsg>
-{
+void fields(A& a, M& m) requires std::is_same_v<std::remove_const_t<M>, ImuMsg> {
   header_fields(a, m.header);
   a.put(m.orientation_xyzw);  // geometry_msgs/Quaternion: x, y, z, w
   a.put(m.orientation_covariance);
@@ -155,9 +147,7 @@ void fields(A& a, M& m)
 }
 
 template <class A, class M>
-void fields(A& a, M& m)
-  requires std::is_same_v<std::remove_const_t<M>, MagneticFieldMsg>
-{
+void fields(A& a, M& m) requires std::is_same_v<std::remove_const_t<M>, MagneticFieldMsg> {
   header_fields(a, m.header);
   a.put(m.magnetic_field_T);
   a.put(m.magnetic_field_covariance);
@@ -233,20 +223,26 @@ class MsgType final : public fdds::TopicDataType {
   bool getKey(void*, InstanceHandle_t*, bool) override { return false; }
 
   // No strings or sequences: a fixed maximum size, so data-sharing can pre-allocate samples.
-  bool is_bounded() const override { return !requires(T t) { t.header.frame_id; }; }
+  bool is_bounded() const override {
+    return !requires(T t) {
+      t.header.frame_id;
+    };
+  }
 };
 
 }  // namespace
 
 fdds::TypeSupport make_type_support(std::string_view topic) {
-  if (topic == kTopicAttitude) return fdds::TypeSupport(new MsgType<AttitudeMsg>("ahrs::msg::Attitude"));
+  if (topic == kTopicAttitude)
+    return fdds::TypeSupport(new MsgType<AttitudeMsg>("ahrs::msg::Attitude"));
   if (topic == kTopicCalibration)
     return fdds::TypeSupport(new MsgType<CalibrationMsg>("ahrs::msg::Calibration"));
   if (topic == kTopicStatus) return fdds::TypeSupport(new MsgType<StatusMsg>("ahrs::msg::Status"));
   if (topic == kTopicImu)
     return fdds::TypeSupport(new MsgType<ImuMsg>("sensor_msgs::msg::dds_::Imu_"));
   if (topic == kTopicMag)
-    return fdds::TypeSupport(new MsgType<MagneticFieldMsg>("sensor_msgs::msg::dds_::MagneticField_"));
+    return fdds::TypeSupport(
+        new MsgType<MagneticFieldMsg>("sensor_msgs::msg::dds_::MagneticField_"));
   throw Error("DDS: unknown topic '" + std::string(topic) +
               "' (known: ahrs/attitude, rt/imu/data, rt/imu/mag, ahrs/calibration, ahrs/status)");
 }

@@ -19,9 +19,9 @@ inline constexpr std::string_view kTopicStatus = "ahrs/status";
 
 // ahrs::msg::Attitude (topic ahrs/attitude). Plain and bounded: data-sharing capable.
 struct AttitudeMsg {
-  std::int64_t sensor_stamp_ns = 0;   // sample time, sensor monotonic clock
-  std::int64_t publish_stamp_ns = 0;  // system clock (ns since 1970 UTC) when written
-  std::uint64_t seq = 0;              // estimate counter
+  std::int64_t sensor_stamp_ns = 0;          // sample time, sensor monotonic clock
+  std::int64_t publish_stamp_ns = 0;         // system clock (ns since 1970 UTC) when written
+  std::uint64_t seq = 0;                     // estimate counter
   std::array<double, 4> q_wxyz{1, 0, 0, 0};  // Hamilton, scalar first, body -> earth
   std::array<double, 3> euler_rpy_rad{};     // roll, pitch, yaw (ZYX) in earth_frame
   std::array<double, 3> gyro_bias_rad_s{};
