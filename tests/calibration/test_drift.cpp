@@ -107,10 +107,20 @@ TEST(DriftLab, OneHourAtRestAgreesWithAPlainComputation) {
     const double arw = j["arw_deg_per_sqrt_h"][i].get<double>();
     EXPECT_GE(arw, 0.995 * arw_tangent * 60.0) << "axis " << i;
     EXPECT_LE(arw, 1.005 * at_1s * std::sqrt(0.96) * 60.0) << "axis " << i;
-    // Bias instability [deg/h] = minimum of the curve / 0.664.
-    EXPECT_NEAR(j["bias_instability_deg_per_h"][i].get<double>(), plain_min / 0.664 * 3600.0,
-                0.05 * plain_min / 0.664 * 3600.0)
-        << "axis " << i;
+    // Bias instability [deg/h] = minimum of the curve / 0.664: at the tau of our minimum the
+    // plain curve agrees within that point's 1-sigma error, and no plain point is lower by more
+    // than its own error (long taus have few clusters).
+    const double bi = j["bias_instability_deg_per_h"][i].get<double>();
+    const double tau_min = j["bias_instability_tau_s"][i].get<double>();
+    for (std::size_t k = 0; k < taus.size(); ++k) {
+      const double edf = allan["edf"][i][k].get<double>();
+      const double plain_bi = plain[k] / 0.664 * 3600.0;
+      if (taus[k].get<double>() == tau_min) {
+        EXPECT_NEAR(bi, plain_bi, plain_bi / std::sqrt(edf)) << "axis " << i;
+      }
+      EXPECT_GE(plain_bi * (1.0 + 1.0 / std::sqrt(edf)), bi) << "axis " << i << " k " << k;
+    }
+    EXPECT_LE(plain_min / 0.664 * 3600.0, bi * 1.000001);
   }
   // This gyro: ARW about 0.45-0.55 deg/sqrt(h), bias instability 10-20 deg/h.
   for (int i = 0; i < 3; ++i) {
@@ -215,7 +225,7 @@ TEST(DriftAnalyzer, TemperatureSlopeAndCorrelation) {
   ASSERT_TRUE(t.present);
   EXPECT_NEAR(t.mean_c, 30.0, 1e-3);
   EXPECT_NEAR(t.slope_rad_s_per_c[0], 2e-4, 2e-6);
-  EXPECT_GT(t.correlation[0], 0.5);
+  EXPECT_NEAR(t.correlation[0], 0.5, 0.02);  // signal sd = noise sd / sqrt(3)
   EXPECT_NEAR(t.correlation[1], 0.0, 0.02);
 }
 
