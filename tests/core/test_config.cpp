@@ -53,7 +53,8 @@ TEST(Config, DefaultsAndOverrides) {
   const Outer d = load("");
   EXPECT_EQ(d.count, 3);
   EXPECT_DOUBLE_EQ(d.inner.tau_s, 1.5);
-  const Outer o = load("count: 5\nenabled: false\nmode: slow\ninner:\n  tau_s: 0.25\n  v: [4, 5, 6]\n");
+  const Outer o =
+      load("count: 5\nenabled: false\nmode: slow\ninner:\n  tau_s: 0.25\n  v: [4, 5, 6]\n");
   EXPECT_EQ(o.count, 5);
   EXPECT_FALSE(o.enabled);
   EXPECT_EQ(o.mode, "slow");
@@ -79,7 +80,8 @@ TEST(Config, WrongTypeAndRange) {
             "test.yaml:2: key 'inner.tau_s': expected a number, got '.nan'");
   EXPECT_EQ(error_of("enabled: maybe\n"),
             "test.yaml:1: key 'enabled': expected true or false, got 'maybe'");
-  EXPECT_EQ(error_of("mode: medium\n"), "test.yaml:1: key 'mode': 'medium' is not one of: fast, slow");
+  EXPECT_EQ(error_of("mode: medium\n"),
+            "test.yaml:1: key 'mode': 'medium' is not one of: fast, slow");
   EXPECT_EQ(error_of("inner: 3\n"), "test.yaml:1: key 'inner': expected a section (a map of keys)");
   EXPECT_EQ(error_of("inner:\n  v: [1, 2]\n"),
             "test.yaml:2: key 'inner.v': expected a list of 3 elements");

@@ -137,7 +137,8 @@ TEST(LogIo, BadInputNamesFileAndLine) {
   TempDir tmp;
   const std::string head = "t_ns,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n";
   write_file(tmp.file("short.csv"), head + "0,0,0,0,0,0,9.8\n10,0,0,0,0,9.8\n");
-  EXPECT_EQ(error_of(tmp.file("short.csv")), tmp.file("short.csv") + ":3: expected 7 fields, got 6");
+  EXPECT_EQ(error_of(tmp.file("short.csv")),
+            tmp.file("short.csv") + ":3: expected 7 fields, got 6");
   write_file(tmp.file("garbage.csv"), head + "0,0,0,0,0,0,9.8\n10,0,0,x1,0,0,9.8\n");
   EXPECT_EQ(error_of(tmp.file("garbage.csv")),
             tmp.file("garbage.csv") + ":3: column 4: not a number 'x1'");
