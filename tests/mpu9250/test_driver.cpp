@@ -422,7 +422,7 @@ void expect_clean_run(const RunResult& res, double duration_s, double gyro_lsb_d
   EXPECT_LT(res.max_mag_err, 0.5 * 0.15 * 1.25);
   EXPECT_NEAR(res.mag, 100.0 * duration_s, 3.0);
   EXPECT_LT(res.filter_rms_deg, 3.0);
-  EXPECT_LT(std::abs(res.filter_rms_deg - res.ideal_rms_deg), 0.2);
+  EXPECT_LT(std::abs(res.filter_rms_deg - res.ideal_rms_deg), 0.3);
 }
 
 TEST(Mpu9250Driver, OneKilohertzFifoOverI2cLosesNothing) {

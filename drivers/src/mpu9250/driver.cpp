@@ -467,18 +467,17 @@ Mpu9250Driver::Acquire Mpu9250Driver::acquire_fifo() {
 
 Mpu9250Driver::Acquire Mpu9250Driver::acquire_data_ready() {
   wait_until(next_poll_ns_);
-  std::uint8_t status = 0;
-  if (!rd(reg::kIntStatus, &status, 1)) return Acquire::kFailure;
-  if (!(status & bits::kRawDataRdyInt)) {
-    next_poll_ns_ = bus_.now_ns() + std::max<TimeNs>(s_.period_ns / 10, 50'000);
+  // INT_STATUS and the output registers in one burst (0x3A..): the data belong to the status.
+  if (!rd(reg::kIntStatus, buf_.data(), static_cast<std::size_t>(1 + packet_bytes_)))
+    return Acquire::kFailure;
+  const TimeNs t_upper = bus_.now_ns();
+  if (!(buf_[0] & bits::kRawDataRdyInt)) {
+    next_poll_ns_ = t_upper + std::max<TimeNs>(s_.period_ns / 10, 50'000);
     return Acquire::kNothing;
   }
-  const TimeNs t_upper = bus_.now_ns();
-  if (!rd(reg::kAccelXoutH, buf_.data(), static_cast<std::size_t>(packet_bytes_)))
-    return Acquire::kFailure;
   int missed = 0;
   ImuSample& s = batch_[0];
-  decode(buf_.data(), s);
+  decode(buf_.data() + 1, s);
   s.t_ns = stamp_newest(t_upper, 1, true, missed);
   if (missed > 0) {
     stats_.missed_samples += static_cast<std::uint64_t>(missed);

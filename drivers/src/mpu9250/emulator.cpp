@@ -349,7 +349,8 @@ void Mpu9250Emulator::run_slv0() {
 std::uint8_t Mpu9250Emulator::ak_read_register(std::uint8_t r) {
   if (r >= ak::kCount) return 0;
   const std::uint8_t v = ak_[r];
-  if (r >= ak::kAsax && r <= ak::kAsax + 2) return ak_mode_ == ak::kModeFuseRom ? v : 0;
+  if (r >= ak::kAsax && r <= ak::kAsax + 2)  // the fuse ROM is readable in its mode only
+    return ak_mode_ == ak::kModeFuseRom ? opt_.asa[r - ak::kAsax] : 0;
   if (r >= ak::kHxl && r <= ak::kHxl + 5) {  // data read starts: DRDY/DOR clear, data protected
     ak_[ak::kSt1] = 0;
     ak_protected_ = true;
