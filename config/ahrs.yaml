@@ -3,7 +3,7 @@
 
 # what `ahrs run` drives and how fast
 run:
-  # sample source (sim | replay)
+  # sample source (sim | replay | mpu9250)
   driver: "sim"
 
   # log file for the replay driver
@@ -114,6 +114,167 @@ sim:
 
     # hard iron added at the jump [uT] [range -1000.0 .. 1000.0]
     jump_hard_iron_uT: [0.0, 0.0, 0.0]
+
+# MPU9250/MPU9255 on Linux i2c-dev or spidev (driver: mpu9250)
+mpu9250:
+  # how the chip is reached (emulator: register-level emulator, no hardware) (i2c | spi | emulator)
+  bus: "i2c"
+
+  # Linux device: /dev/i2c-N for i2c, /dev/spidevB.C for spi
+  device: "/dev/i2c-1"
+
+  # 7-bit I2C address: 104 (0x68, AD0 low) or 105 (0x69) [range 104.0 .. 105.0]
+  i2c_address: 104
+
+  # SPI clock while configuring (datasheet: <= 1 MHz for all registers) [Hz] [range 10000.0 .. 1e+06]
+  spi_config_clock_hz: 1e+06
+
+  # SPI clock for sensor/FIFO reads (datasheet: <= 20 MHz); lower it on long wires [Hz] [range 1e+05 .. 2e+07]
+  spi_data_clock_hz: 1e+07
+
+  # gyro full scale [deg/s]; raising it avoids saturation and coarsens the resolution (250 | 500 | 1000 | 2000)
+  gyro_range_dps: "2000"
+
+  # accelerometer full scale [g]; raising it avoids saturation, coarsens the resolution (2 | 4 | 8 | 16)
+  accel_range_g: "16"
+
+  # gyro/temperature low-pass bandwidth (DLPF_CFG) [Hz]; raising it cuts delay, adds noise (184 | 92 | 41 | 20 | 10 | 5)
+  gyro_dlpf_hz: "184"
+
+  # accelerometer low-pass bandwidth (A_DLPFCFG) [Hz]; raising it cuts delay, adds noise (218 | 99 | 45 | 21 | 10 | 5)
+  accel_dlpf_hz: "218"
+
+  # output data rate, rounded to 1000/(1+SMPLRT_DIV) [Hz]; keep it >= 2x the DLPF bandwidth [range 3.92 .. 1000.0]
+  rate_hz: 1000.0
+
+  # fifo: batches from the 512-byte FIFO (robust to scheduling delays); data_ready: poll INT_STATUS and read the output registers (fifo | data_ready)
+  read_mode: "fifo"
+
+  # AK8963 access: master (internal I2C master, required over SPI), bypass (I2C only), off; auto = master (auto | master | bypass | off)
+  mag: "auto"
+
+  # AK8963 continuous measurement rate [Hz] (mode 2 / mode 1) (100 | 8)
+  mag_rate_hz: "100"
+
+  # RoomTemp_Offset: TEMP_OUT at 21 degC [LSB] [range -32768.0 .. 32767.0]
+  room_temp_offset_lsb: 0.0
+
+  # Temp_Sensitivity [LSB/degC] [range 1.0 .. 10000.0]
+  temp_sensitivity_lsb_per_c: 333.87
+
+  # extra attempts of a NACKed or timed-out transfer [range 0.0 .. 100.0]
+  retries: 3
+
+  # consecutive failed reads before the device is reset and re-initialised [range 1.0 .. 1000.0]
+  reinit_after_failures: 5
+
+  # consecutive failed re-initialisations before the driver gives up with an error [range 1.0 .. 1e+06]
+  max_reinit_attempts: 20
+
+  # no new sample for this long counts as a failed read [s] [range 0.005 .. 10.0]
+  data_timeout_s: 0.05
+
+  # register-level emulator (bus: emulator)
+  emulator:
+    # motion and sensor errors fed to the emulated chip (rate/duration ignored)
+    sim:
+      # gyro/accel sample rate [Hz] [range 1.0 .. 1e+05]
+      rate_hz: 100.0
+
+      # length of the simulated run, 0 = endless [s] [range 0.0 .. 1e+09]
+      duration_s: 60.0
+
+      # random seed (same seed, same samples)
+      seed: 1
+
+      # motion profile
+      motion:
+        # motion profile (static | rotate | tumble)
+        kind: "rotate"
+
+        # peak angular rate of the motion [deg/s] [range 0.0 .. 2000.0]
+        max_rate_dps: 90.0
+
+        # rest before the motion starts [s] [range 0.0 .. 1e+06]
+        rest_start_s: 5.0
+
+        # rest at the end of the run [s] [range 0.0 .. 1e+06]
+        rest_end_s: 2.0
+
+        # amplitude of linear acceleration while moving [m/s^2] [range 0.0 .. 100.0]
+        lin_acc_m_s2: 0.5
+
+        # initial heading, ENU yaw [deg] [range -360.0 .. 360.0]
+        initial_yaw_deg: 30.0
+
+        # initial roll [deg] [range -180.0 .. 180.0]
+        initial_roll_deg: 0.0
+
+        # initial pitch [deg] [range -90.0 .. 90.0]
+        initial_pitch_deg: 0.0
+
+      # gyroscope errors
+      gyro:
+        # initial gyro bias per axis [deg/s] [range -100.0 .. 100.0]
+        bias_dps: [0.5, -0.3, 0.2]
+
+        # bias random walk [deg/s/sqrt(s)] [range 0.0 .. 10.0]
+        bias_rw_dps_per_sqrt_s: 0.002
+
+        # white noise per sample, 1 sigma [deg/s] [range 0.0 .. 100.0]
+        noise_dps: 0.05
+
+        # scale-factor error per axis (0.01 = +1 %) [range -0.5 .. 0.5]
+        scale_error: [0.0, 0.0, 0.0]
+
+        # axis misalignment as a rotation vector [rad] [range -0.5 .. 0.5]
+        misalignment_rad: [0.0, 0.0, 0.0]
+
+        # full-scale range [deg/s] [range 1.0 .. 1e+05]
+        range_dps: 2000.0
+
+      # accelerometer errors
+      accel:
+        # accelerometer offset per axis [m/s^2] [range -50.0 .. 50.0]
+        bias_m_s2: [0.0, 0.0, 0.0]
+
+        # white noise per sample, 1 sigma [m/s^2] [range 0.0 .. 50.0]
+        noise_m_s2: 0.02
+
+        # scale-factor error per axis [range -0.5 .. 0.5]
+        scale_error: [0.0, 0.0, 0.0]
+
+        # full-scale range [g] [range 0.1 .. 1000.0]
+        range_g: 16.0
+
+      # magnetometer errors and earth field
+      mag:
+        # earth field magnitude [uT] [range 1.0 .. 200.0]
+        field_uT: 48.0
+
+        # field inclination, positive downwards [deg] [range -90.0 .. 90.0]
+        dip_deg: 60.0
+
+        # hard-iron offset per axis [uT] [range -1000.0 .. 1000.0]
+        hard_iron_uT: [0.0, 0.0, 0.0]
+
+        # soft-iron matrix S (rows), measured = S m + h [range -10.0 .. 10.0]
+        soft_iron: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+
+        # white noise per sample, 1 sigma [uT] [range 0.0 .. 100.0]
+        noise_uT: 0.3
+
+        # magnetometer output rate [Hz] [range 0.1 .. 10000.0]
+        rate_hz: 100.0
+
+        # time of a hard-iron jump (magnet attached), 0 = never [s] [range 0.0 .. 1e+09]
+        jump_time_s: 0.0
+
+        # hard iron added at the jump [uT] [range -1000.0 .. 1000.0]
+        jump_hard_iron_uT: [0.0, 0.0, 0.0]
+
+    # emulated die temperature [degC] [range -40.0 .. 85.0]
+    temperature_c: 30.0
 
 # attitude filter
 fusion:
@@ -318,3 +479,140 @@ calibration:
 output:
   # earth frame of the published attitude (enu | ned)
   frame: "enu"
+
+# live pipeline: queues, threads, state file, background refits
+pipeline:
+  # driver -> fusion queue capacity [samples]; a full queue drops the oldest sample [range 2.0 .. 1048576.0]
+  input_queue: 1024
+
+  # fusion -> publisher queue capacity [estimates]; a full queue drops the oldest [range 2.0 .. 1048576.0]
+  output_queue: 4096
+
+  # fusion -> refit worker queue capacity [mag samples] [range 2.0 .. 1048576.0]
+  mag_queue: 1024
+
+  # sleep of an idle consumer thread [us]; raising it saves CPU and adds latency [range 1.0 .. 1e+05]
+  idle_sleep_us: 100.0
+
+  # sensor time between status reports to the sinks [s] [range 0.01 .. 3600.0]
+  status_period_s: 1.0
+
+  # calibration YAML holding the learned gyro bias and the latest refit: loaded at start (instead of calibration.file) when it exists, written at shutdown; empty = none
+  state_file: ""
+
+  # driver thread scheduling
+  driver_thread:
+    # SCHED_FIFO priority (1..99, needs CAP_SYS_NICE); raising it preempts more of the system; 0 = normal scheduling [range 0.0 .. 99.0]
+    rt_priority: 0
+
+    # CPU to pin the thread to; -1 = any [range -1.0 .. 1023.0]
+    cpu: -1
+
+  # fusion thread scheduling
+  fusion_thread:
+    # SCHED_FIFO priority (1..99, needs CAP_SYS_NICE); raising it preempts more of the system; 0 = normal scheduling [range 0.0 .. 99.0]
+    rt_priority: 0
+
+    # CPU to pin the thread to; -1 = any [range -1.0 .. 1023.0]
+    cpu: -1
+
+  # publisher thread scheduling
+  publisher_thread:
+    # SCHED_FIFO priority (1..99, needs CAP_SYS_NICE); raising it preempts more of the system; 0 = normal scheduling [range 0.0 .. 99.0]
+    rt_priority: 0
+
+    # CPU to pin the thread to; -1 = any [range -1.0 .. 1023.0]
+    cpu: -1
+
+  # background magnetometer ellipsoid refits
+  refit:
+    # refit the magnetometer ellipsoid in the background
+    enabled: false
+
+    # refit every this much sensor time [s]; raising it reacts later to a new magnet [range 0.5 .. 1e+06]
+    period_s: 5.0
+
+    # only samples younger than this enter a fit [s]; raising it needs less motion but keeps pre-change samples longer [range 1.0 .. 1e+06]
+    window_s: 30.0
+
+    # a coverage cell takes a new sample at most this often [s]; raising it spreads the samples over time [range 0.0 .. 100.0]
+    min_interval_s: 0.05
+
+    # samples kept per coverage cell (most recent) [range 1.0 .. 64.0]
+    per_cell: 4
+
+    # fraction of the 100 sphere cells that must hold recent samples before a fit; raising it demands more varied motion [range 0.05 .. 1.0]
+    min_coverage: 0.25
+
+    # largest accepted fit residual rms relative to the field radius; raising it accepts noisier fits [range 1e-04 .. 1.0]
+    max_residual_fraction: 0.03
+
+    # largest accepted hard-iron offset |b| [uT] [range 0.0 .. 1e+05]
+    max_offset_uT: 500.0
+
+    # smallest accepted singular value of A [range 0.001 .. 1.0]
+    min_gain: 0.3
+
+    # largest accepted singular value of A [range 1.0 .. 1000.0]
+    max_gain: 3.0
+
+    # largest accepted ratio of A's singular values (soft-iron distortion); raising it accepts more distorted fits [range 1.0 .. 100.0]
+    max_anisotropy: 1.6
+
+    # adopt only if the new relative field spread is below this fraction of the current one; raising it switches more readily [range 0.01 .. 1.0]
+    min_improvement: 0.7
+
+    # radius of the calibrated field [uT]; 0 keeps the data's own scale (det A = 1) [range 0.0 .. 1000.0]
+    field_uT: 0.0
+
+# DDS publishing (Fast DDS; topics and QoS: docs/dds.md)
+dds:
+  # publish over DDS in `ahrs run` (off by default: offline runs open no sockets)
+  enabled: false
+
+  # DDS domain; only participants in the same domain meet [range 0.0 .. 232.0]
+  domain_id: 0
+
+  # discovery scope: localhost (shared memory + UDP on 127.0.0.1, unicast discovery, no multicast) or network (UDP on network_interfaces, multicast discovery unless network_peers is set) (localhost | network)
+  scope: "localhost"
+
+  # Fast DDS XML QoS profiles (empty: the shipped config/dds/ahrs_qos.xml, compiled in)
+  profiles_file: ""
+
+  # header.frame_id of rt/imu/data and rt/imu/mag (the IMU body frame)
+  frame_id: "imu_link"
+
+  # localhost scope: participant ids probed on 127.0.0.1 for discovery; raising it lets more local processes meet at the cost of more discovery datagrams [range 1.0 .. 120.0]
+  localhost_participants: 32
+
+  # network scope: IPv4 addresses of the interfaces to use (empty: all)
+  network_interfaces: []
+
+  # network scope: unicast discovery peers (IPv4 addresses; empty: multicast discovery)
+  network_peers: []
+
+  # localhost scope: also offer the shared-memory transport (and data-sharing)
+  shared_memory: true
+
+  # DDS-Security
+  security:
+    # authenticate, access-control and encrypt (needs all files below)
+    enabled: false
+
+    # identity CA certificate (PEM)
+    identity_ca: ""
+
+    # this participant's certificate (PEM), signed by identity_ca
+    certificate: ""
+
+    # this participant's private key (PEM)
+    private_key: ""
+
+    # CA certificate that signed governance and permissions
+    permissions_ca: ""
+
+    # signed governance document (S/MIME, .p7s)
+    governance: ""
+
+    # signed permissions document (S/MIME, .p7s)
+    permissions: ""

@@ -713,7 +713,7 @@ void register_six_position(CLI::App* parent) {
 // ---- gyro --------------------------------------------------------------------------------
 
 double counts_per_rad_s(const RawOptions& raw) {
-  return raw.gyro_lsb_per_dps / (1.0 / kDeg);
+  return raw.gyro_lsb_per_dps / kDeg;  // counts = rad/s * (deg/rad) * LSB/(deg/s)
 }
 
 void register_gyro_bias(CLI::App* parent) {

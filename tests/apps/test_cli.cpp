@@ -74,7 +74,7 @@ TEST(Cli, BadConfigKeyIsOneLineErrorNamingFileLineAndKey) {
   const auto r2 = run_ahrs({"sim", "--config", tmp.file("range.yaml"), "-o", tmp.file("x.csv")});
   EXPECT_EQ(r2.exit_code, 1);
   EXPECT_EQ(r2.err, "ahrs: error: " + tmp.file("range.yaml") +
-                        ":2: key 'sim.rate_hz': value -5.0 out of range [1.0, 100000.0]\n");
+                        ":2: key 'sim.rate_hz': value -5.0 out of range [1.0, 1e+05]\n");
 }
 
 TEST(Cli, MalformedCsvAndMissingFileAreOneLineErrors) {
@@ -150,8 +150,8 @@ TEST(Cli, SimWritesALogThatReplaysAgainstItsTruth) {
   // q_ned = (0, s, s, 0) * q_enu with s = sqrt(1/2): check the last row.
   const auto& a = enu.back();
   const double s = std::sqrt(0.5);
-  double w = -s * a[2] - s * a[3], x = s * a[1] - s * a[4], y = s * a[1] + s * a[4],
-         z = s * a[2] - s * a[3];
+  double w = -s * (a[2] + a[3]), x = s * (a[1] + a[4]), y = s * (a[1] - a[4]),
+         z = s * (a[3] - a[2]);
   if (w < 0) w = -w, x = -x, y = -y, z = -z;
   EXPECT_NEAR(ned.back()[1], w, 1e-9);
   EXPECT_NEAR(ned.back()[2], x, 1e-9);
