@@ -36,7 +36,7 @@ void AhrsFilter::reset() {
 
 void AhrsFilter::restore_state(const FilterState& state) {
   s_ = unpack_state<State>("ahrs", state);
-  s_.resync = true;  // a next sample off this clock starts a new time base
+  s_.clock.resync = true;  // a next sample off this clock starts a new time base
 }
 
 Quat AhrsFilter::q_earth6_from_body() const {
@@ -89,31 +89,8 @@ void AhrsFilter::update(const ImuSample& s) {
   namespace af = attitude_flags;
   s_.flags &= ~(af::kSampleSkipped | af::kTimeInvalid | af::kAccelRejected | af::kAccelIgnored |
                 af::kMagUsed | af::kNewMagField | af::kDegraded);
-  const bool bad = s.has(kInvalid) || (s.has(kHasGyro) && !finite3(s.gyro_rad_s)) ||
-                   (s.has(kHasAccel) && !finite3(s.accel_m_s2));
-  if (bad) {
-    s_.flags |= af::kSampleSkipped;
-    return;
-  }
-  if (s_.resync) {  // first sample after a restore: same clock resumes, another one restarts
-    s_.resync = false;
-    if (s.t_ns <= s_.last_t_ns || seconds_from_ns(s.t_ns - s_.last_t_ns) > p_.max_dt_s) {
-      s_.have_t = false;
-      s_.have_mag_t = false;
-    }
-  }
-  if (s_.have_t && s.t_ns <= s_.last_t_ns) {
-    s_.flags |= af::kSampleSkipped | af::kTimeInvalid;
-    return;
-  }
-  const double dt_s = s_.have_t ? seconds_from_ns(s.t_ns - s_.last_t_ns) : 0.0;
-  s_.have_t = true;
-  s_.last_t_ns = s.t_ns;
-  s_.out_t_ns = s.t_ns;
-  if (dt_s <= 0.0 || dt_s > p_.max_dt_s) {  // first sample or a gap: only the clock is set
-    s_.have_mag_t = false;
-    return;
-  }
+  const double dt_s = admit_sample(s, s_.clock, s_.flags, p_.max_dt_s);
+  if (dt_s <= 0.0) return;  // skipped, or first sample or a gap: only the clock is set
   if (needs_update(c_.acc.dt_s, dt_s)) set_coefficients(dt_s);
 
   if (s.has(kHasGyro)) update_gyro(eig(s.gyro_rad_s), dt_s);
@@ -125,12 +102,8 @@ void AhrsFilter::update(const ImuSample& s) {
     s_.flags |= af::kAccelIgnored;
   }
 
-  if (p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) && finite3(s.mag_uT) &&
-      !zero3(s.mag_uT)) {
-    double dt_mag_s = s_.have_mag_t ? seconds_from_ns(s.t_ns - s_.last_mag_t_ns) : dt_s;
-    if (dt_mag_s > p_.max_dt_s) dt_mag_s = dt_s;
-    s_.have_mag_t = true;
-    s_.last_mag_t_ns = s.t_ns;
+  if (usable_mag(s, p_.use_mag)) {
+    const double dt_mag_s = admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
     if (needs_update(c_.mag_current.dt_s, dt_mag_s)) set_mag_coefficients(dt_mag_s);
     update_mag(eig(s.mag_uT), dt_mag_s);
     s_.flags |= af::kMagUsed;
@@ -376,7 +349,7 @@ void AhrsFilter::update_mag(const Vector3d& mag_body_uT, double dt_s) {
 
 AttitudeRecord AhrsFilter::estimate() const {
   AttitudeRecord r;
-  r.t_ns = s_.out_t_ns;
+  r.t_ns = s_.clock.last_t_ns;
   const Quat q = p_.use_mag ? q_earth_from_body() : q_earth6_from_body();
   r.q_wxyz = wxyz_from_quat(canonical(q));
   r.gyro_bias_rad_s = s_.bias_rad_s;

@@ -12,7 +12,7 @@ using Eigen::Vector3d;
 
 void ComplementaryFilter::restore_state(const FilterState& state) {
   s_ = unpack_state<State>("complementary", state);
-  s_.resync = true;  // a next sample off this clock starts a new time base
+  s_.clock.resync = true;  // a next sample off this clock starts a new time base
 }
 
 void ComplementaryFilter::update(const ImuSample& s) {
@@ -20,30 +20,11 @@ void ComplementaryFilter::update(const ImuSample& s) {
   namespace af = attitude_flags;
   s_.flags &= ~(af::kSampleSkipped | af::kTimeInvalid | af::kAccelRejected | af::kAccelIgnored |
                 af::kMagUsed | af::kMagDisturbed | af::kRest);
-  if (s.has(kInvalid) || (s.has(kHasGyro) && !finite3(s.gyro_rad_s)) ||
-      (s.has(kHasAccel) && !finite3(s.accel_m_s2))) {
-    s_.flags |= af::kSampleSkipped;
-    return;
-  }
-  if (s_.resync) {  // first sample after a restore: same clock resumes, another one restarts
-    s_.resync = false;
-    if (s.t_ns <= s_.last_t_ns || seconds_from_ns(s.t_ns - s_.last_t_ns) > p_.max_dt_s) {
-      s_.have_t = false;
-      s_.have_mag_t = false;
-    }
-  }
-  if (s_.have_t && s.t_ns <= s_.last_t_ns) {
-    s_.flags |= af::kSampleSkipped | af::kTimeInvalid;
-    return;
-  }
-  const double dt_s = s_.have_t ? seconds_from_ns(s.t_ns - s_.last_t_ns) : 0.0;
-  s_.have_t = true;
-  s_.last_t_ns = s.t_ns;
-  s_.out_t_ns = s.t_ns;
+  const double dt_s = admit_sample(s, s_.clock, s_.flags, p_.max_dt_s);
+  if (dt_s < 0.0) return;  // skipped and flagged: the state stays as it was
 
   const bool has_acc = s.has(kHasAccel) && !zero3(s.accel_m_s2);
-  const bool has_mag =
-      p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) && finite3(s.mag_uT) && !zero3(s.mag_uT);
+  const bool has_mag = usable_mag(s, p_.use_mag);
   Eigen::Map<Quat> q(s_.q_earth_from_body_xyzw.data());
   if (!s_.initialised) {
     if (!has_acc) return;
@@ -55,10 +36,7 @@ void ComplementaryFilter::update(const ImuSample& s) {
     if (has_mag) s_.sigma_heading_rad = 10.0 * kDegToRad;
     return;
   }
-  if (dt_s <= 0.0 || dt_s > p_.max_dt_s) {
-    s_.have_mag_t = false;
-    return;
-  }
+  if (dt_s == 0.0) return;  // first sample or a gap: only the clock is set
   s_.since_init_s += dt_s;
   const bool starting = s_.since_init_s < p_.init_s;
   const double tau_acc = starting ? std::min(p_.init_tau_s, p_.tau_acc_s) : p_.tau_acc_s;
@@ -130,10 +108,7 @@ void ComplementaryFilter::update(const ImuSample& s) {
 
   // Heading: rotate about earth up so that the horizontal field points north.
   if (has_mag) {
-    double dt_mag_s = s_.have_mag_t ? seconds_from_ns(s.t_ns - s_.last_mag_t_ns) : dt_s;
-    if (dt_mag_s > p_.max_dt_s) dt_mag_s = dt_s;
-    s_.have_mag_t = true;
-    s_.last_mag_t_ns = s.t_ns;
+    const double dt_mag_s = admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
     const Vector3d m_earth = q * eig(s.mag_uT);
     const double m_norm = m_earth.norm();
     if (m_norm < p_.mag_min_uT || m_norm > p_.mag_max_uT ||
@@ -152,7 +127,7 @@ void ComplementaryFilter::update(const ImuSample& s) {
 
 AttitudeRecord ComplementaryFilter::estimate() const {
   AttitudeRecord r;
-  r.t_ns = s_.out_t_ns;
+  r.t_ns = s_.clock.last_t_ns;
   r.q_wxyz = wxyz_from_quat(canonical(Eigen::Map<const Quat>(s_.q_earth_from_body_xyzw.data())));
   r.gyro_bias_rad_s = s_.bias_rad_s;
   r.uncertainty_rad = std::hypot(s_.sigma_incl_rad, s_.sigma_heading_rad);

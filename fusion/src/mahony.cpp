@@ -23,7 +23,7 @@ Quat attitude_from_accel_mag(const Vector3d& accel_body, const Vector3d* mag_bod
 
 void MahonyFilter::restore_state(const FilterState& state) {
   s_ = unpack_state<State>("mahony", state);
-  s_.resync = true;  // a next sample off this clock starts a new time base
+  s_.clock.resync = true;  // a next sample off this clock starts a new time base
 }
 
 void MahonyFilter::update(const ImuSample& s) {
@@ -31,30 +31,11 @@ void MahonyFilter::update(const ImuSample& s) {
   namespace af = attitude_flags;
   s_.flags &= ~(af::kSampleSkipped | af::kTimeInvalid | af::kAccelRejected | af::kAccelIgnored |
                 af::kMagUsed | af::kMagDisturbed);
-  if (s.has(kInvalid) || (s.has(kHasGyro) && !finite3(s.gyro_rad_s)) ||
-      (s.has(kHasAccel) && !finite3(s.accel_m_s2))) {
-    s_.flags |= af::kSampleSkipped;
-    return;
-  }
-  if (s_.resync) {  // first sample after a restore: same clock resumes, another one restarts
-    s_.resync = false;
-    if (s.t_ns <= s_.last_t_ns || seconds_from_ns(s.t_ns - s_.last_t_ns) > p_.max_dt_s) {
-      s_.have_t = false;
-      s_.have_mag_t = false;
-    }
-  }
-  if (s_.have_t && s.t_ns <= s_.last_t_ns) {
-    s_.flags |= af::kSampleSkipped | af::kTimeInvalid;
-    return;
-  }
-  const double dt_s = s_.have_t ? seconds_from_ns(s.t_ns - s_.last_t_ns) : 0.0;
-  s_.have_t = true;
-  s_.last_t_ns = s.t_ns;
-  s_.out_t_ns = s.t_ns;
+  const double dt_s = admit_sample(s, s_.clock, s_.flags, p_.max_dt_s);
+  if (dt_s < 0.0) return;  // skipped and flagged: the state stays as it was
 
   const bool has_acc = s.has(kHasAccel) && !zero3(s.accel_m_s2);
-  const bool has_mag =
-      p_.use_mag && s.has(kHasMag) && !s.has(kMagOverflow) && finite3(s.mag_uT) && !zero3(s.mag_uT);
+  const bool has_mag = usable_mag(s, p_.use_mag);
   Quat q = Eigen::Map<Quat>(s_.q_earth_from_body_xyzw.data());
   if (!s_.initialised) {
     if (!has_acc) return;
@@ -66,10 +47,7 @@ void MahonyFilter::update(const ImuSample& s) {
     s_.sigma_rad = 5.0 * kDegToRad;
     return;
   }
-  if (dt_s <= 0.0 || dt_s > p_.max_dt_s) {
-    s_.have_mag_t = false;
-    return;
-  }
+  if (dt_s == 0.0) return;  // first sample or a gap: only the clock is set
   s_.since_init_s += dt_s;
   const bool starting = s_.since_init_s < p_.init_s;
   const double k_acc = 1.0 / (starting ? std::min(p_.init_tau_s, p_.tau_acc_s) : p_.tau_acc_s);
@@ -105,10 +83,7 @@ void MahonyFilter::update(const ImuSample& s) {
   bool small_heading_error = true;
   double dt_mag_s = 0.0;
   if (has_mag) {
-    dt_mag_s = s_.have_mag_t ? seconds_from_ns(s.t_ns - s_.last_mag_t_ns) : dt_s;
-    if (dt_mag_s > p_.max_dt_s) dt_mag_s = dt_s;
-    s_.have_mag_t = true;
-    s_.last_mag_t_ns = s.t_ns;
+    dt_mag_s = admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
     const Vector3d m = eig(s.mag_uT);
     const double m_norm = m.norm();
     const Vector3d m_h = m - m.dot(up_body) * up_body;  // horizontal part, body frame
@@ -146,7 +121,7 @@ void MahonyFilter::update(const ImuSample& s) {
 
 AttitudeRecord MahonyFilter::estimate() const {
   AttitudeRecord r;
-  r.t_ns = s_.out_t_ns;
+  r.t_ns = s_.clock.last_t_ns;
   r.q_wxyz = wxyz_from_quat(canonical(Eigen::Map<const Quat>(s_.q_earth_from_body_xyzw.data())));
   r.gyro_bias_rad_s = s_.bias_rad_s;
   r.uncertainty_rad = s_.sigma_rad;

@@ -205,11 +205,8 @@ class AhrsFilter final : public AttitudeFilter {
     // Heuristic 1-sigma uncertainty of inclination and heading [rad].
     double sigma_incl_rad = detail::kPi / 2, sigma_heading_rad = detail::kPi;
 
-    TimeNs last_t_ns = 0, last_mag_t_ns = 0;
-    bool have_t = false, have_mag_t = false;
-    bool resync = false;  // set by restore_state
+    detail::SampleClock clock;  // time base (resync set by restore_state)
     std::uint32_t flags = attitude_flags::kInitialising;
-    TimeNs out_t_ns = 0;
   };
 
   explicit AhrsFilter(const AhrsParams& params = {});

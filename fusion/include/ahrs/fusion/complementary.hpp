@@ -91,11 +91,8 @@ class ComplementaryFilter final : public AttitudeFilter {
     bool initialised = false;
     double since_init_s = 0.0;
     double sigma_incl_rad = detail::kPi / 2, sigma_heading_rad = detail::kPi;
-    TimeNs last_t_ns = 0, last_mag_t_ns = 0;
-    bool have_t = false, have_mag_t = false;
-    bool resync = false;  // set by restore_state
+    detail::SampleClock clock;  // time base (resync set by restore_state)
     std::uint32_t flags = attitude_flags::kInitialising;
-    TimeNs out_t_ns = 0;
   };
 
   explicit ComplementaryFilter(const ComplementaryParams& params = {}) : p_(params) {}

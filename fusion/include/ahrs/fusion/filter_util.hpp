@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "ahrs/core/frames.hpp"
+#include "ahrs/core/time.hpp"
 #include "ahrs/core/types.hpp"
 
 namespace ahrs::fusion::detail {
@@ -28,6 +29,65 @@ inline double wrap_pi(double a) {
   if (a > kPi) return a - 2.0 * kPi;
   if (a < -kPi) return a + 2.0 * kPi;
   return a;
+}
+
+// The time base every filter keeps: gyro/accel steps from consecutive accepted samples, mag steps
+// from consecutive samples that carried a usable field (so the mag may run slower).
+struct SampleClock {
+  TimeNs last_t_ns = 0, last_mag_t_ns = 0;
+  bool have_t = false, have_mag_t = false;
+  bool resync = false;  // set by restore_state: the next sample decides "same clock or new"
+};
+
+// Sample intake shared by all filters (filter.hpp's contract). A kInvalid sample or a non-finite
+// gyro/accel is skipped (kSampleSkipped); so is a time that does not increase (plus
+// kTimeInvalid). After a restore (clock.resync) a sample not after the saved time, or after a gap
+// longer than max_dt_s, starts a new time base instead. Returns the step to integrate [s]:
+// > 0 a valid step; 0 the clock was only (re)started (first sample, or a gap > max_dt_s, which
+// also restarts the mag clock); < 0 the sample is skipped and the state must stay unchanged.
+inline double admit_sample(const ImuSample& s, SampleClock& clock, std::uint32_t& flags,
+                           double max_dt_s) {
+  using namespace sample_flags;
+  if (s.has(kInvalid) || (s.has(kHasGyro) && !finite3(s.gyro_rad_s)) ||
+      (s.has(kHasAccel) && !finite3(s.accel_m_s2))) {
+    flags |= attitude_flags::kSampleSkipped;
+    return -1.0;
+  }
+  if (clock.resync) {  // first sample after a restore: same clock resumes, another one restarts
+    clock.resync = false;
+    if (s.t_ns <= clock.last_t_ns || seconds_from_ns(s.t_ns - clock.last_t_ns) > max_dt_s) {
+      clock.have_t = false;
+      clock.have_mag_t = false;
+    }
+  }
+  if (clock.have_t && s.t_ns <= clock.last_t_ns) {
+    flags |= attitude_flags::kSampleSkipped | attitude_flags::kTimeInvalid;
+    return -1.0;
+  }
+  const double dt_s = clock.have_t ? seconds_from_ns(s.t_ns - clock.last_t_ns) : 0.0;
+  clock.have_t = true;
+  clock.last_t_ns = s.t_ns;
+  if (dt_s <= 0.0 || dt_s > max_dt_s) {
+    clock.have_mag_t = false;
+    return 0.0;
+  }
+  return dt_s;
+}
+
+// A magnetometer reading the heading correction may use: present, not overflowed, finite, not 0.
+inline bool usable_mag(const ImuSample& s, bool use_mag) {
+  using namespace sample_flags;
+  return use_mag && s.has(kHasMag) && !s.has(kMagOverflow) && finite3(s.mag_uT) && !zero3(s.mag_uT);
+}
+
+// The mag step of a sample with a usable field [s]: from the previous one, or dt_s for the first
+// mag sample and after a mag gap longer than max_dt_s. Advances the mag clock.
+inline double admit_mag(const ImuSample& s, SampleClock& clock, double dt_s, double max_dt_s) {
+  double dt_mag_s = clock.have_mag_t ? seconds_from_ns(s.t_ns - clock.last_mag_t_ns) : dt_s;
+  if (dt_mag_s > max_dt_s) dt_mag_s = dt_s;
+  clock.have_mag_t = true;
+  clock.last_mag_t_ns = s.t_ns;
+  return dt_mag_s;
 }
 
 // Gain of a first-order low-pass y += k (x - y) with time constant tau: k = 1 - exp(-dt / tau).

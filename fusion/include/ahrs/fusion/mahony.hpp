@@ -71,11 +71,8 @@ class MahonyFilter final : public AttitudeFilter {
     Vec3 bias_rad_s{};
     bool initialised = false;
     double since_init_s = 0.0;
-    TimeNs last_t_ns = 0, last_mag_t_ns = 0;
-    bool have_t = false, have_mag_t = false;
-    bool resync = false;  // set by restore_state
+    detail::SampleClock clock;  // time base (resync set by restore_state)
     std::uint32_t flags = attitude_flags::kInitialising;
-    TimeNs out_t_ns = 0;
     double sigma_rad = detail::kPi;
   };
 
