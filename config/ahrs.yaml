@@ -325,6 +325,9 @@ fusion:
     # 9D vertical-bias uncertainty from heading corrections [deg/s], 0 = off; raising it makes the magnetometer move the bias less [range 0.0 .. 100.0]
     bias_sigma_mag_dps: 0.0
 
+    # period of the bias Kalman step, measurements averaged over it [s]; raising it costs less, 0 = every sample [range 0.0 .. 1.0]
+    bias_update_period_s: 0.05
+
     # stillness needed before rest is detected [s] [range 0.0 .. 100.0]
     rest_min_s: 1.5
 

@@ -18,6 +18,25 @@ double sq(double x) {
   return x * x;
 }
 
+// Kalman measurement update of the bias with y = H b + v, v ~ N(0, diag(w)); h == nullptr means
+// H = I. K = P H^T S^-1 with S = H P H^T + W, b <- b + K e, P <- P - K H P = P - K (P H^T)^T
+// (P and S are symmetric).
+void kalman_update(Eigen::Map<Matrix3d> p, Eigen::Map<Vector3d> b, const Matrix3d* h,
+                   const Vector3d& e, const Vector3d& w) {
+  Matrix3d pht, s;
+  if (h) {
+    pht.noalias() = p * h->transpose();
+    s.noalias() = *h * pht;
+  } else {
+    pht = p;
+    s = p;
+  }
+  s.diagonal() += w;
+  const Matrix3d k = pht * inverse_sym3(s);
+  b += k * e;
+  p -= k * pht.transpose();
+}
+
 }  // namespace
 
 AhrsFilter::AhrsFilter(const AhrsParams& params) : p_(params) {
@@ -28,6 +47,7 @@ void AhrsFilter::reset() {
   s_ = State{};
   const double p0 = sq(p_.bias_sigma_init_dps);
   Eigen::Map<Matrix3d>(s_.bias_p_dps2.data()) = Matrix3d::Identity() * p0;
+  s_.bias_sigma_max_rad_s = p_.bias_sigma_init_dps * kDegToRad;
   // Start as if the longest rejection were over: without a learned reference the mag is used
   // with reduced gain (VQF).
   s_.mag_reject_s = p_.mag_max_rejection_s;
@@ -54,18 +74,25 @@ Quat AhrsFilter::q_earth_from_body() const {
 void AhrsFilter::set_coefficients(double dt_s) {
   const Butter2 acc = butter2(p_.tau_acc_s, dt_s);
   const Butter2 rest = butter2(p_.rest_filter_tau_s, dt_s);
+  // The bias step runs every bias_n samples, its low-passes at that period.
+  const double n = std::max(1.0, std::round(p_.bias_update_period_s / dt_s));
+  const double bias_dt_s = n * dt_s;
+  const Butter2 bias_lp = butter2(p_.tau_acc_s, bias_dt_s);
   if (c_.acc.dt_s > 0.0) {
     s_.acc_lp.adapt(c_.acc, acc);
-    s_.motion_r_lp.adapt(c_.acc, acc);
-    s_.motion_b_lp.adapt(c_.acc, acc);
+    s_.motion_r_lp.adapt(c_.bias_lp, bias_lp);
+    s_.motion_b_lp.adapt(c_.bias_lp, bias_lp);
     s_.rest_gyro_lp.adapt(c_.rest, rest);
     s_.rest_acc_lp.adapt(c_.rest, rest);
   }
   c_.acc = acc;
   c_.rest = rest;
+  c_.k_acc_rate = 1.0 / p_.tau_acc_s;
+  c_.bias_n = static_cast<int>(std::min(n, 1e9));
+  c_.bias_lp = bias_lp;
   // Bias Kalman filter: the variance grows by (0.1 deg/s)^2 per forgetting time; measurement
-  // noise chosen so that the steady-state variance is sigma^2 (VQF eq. 30).
-  c_.bias_v_dps2 = sq(0.1) * dt_s / p_.bias_forgetting_time_s;
+  // noise chosen so that the steady-state variance is sigma^2 (VQF eq. 30) whatever the period.
+  c_.bias_v_dps2 = sq(0.1) * bias_dt_s / p_.bias_forgetting_time_s;
   const double p_motion = sq(p_.bias_sigma_motion_dps);
   c_.bias_motion_w = sq(p_motion) / c_.bias_v_dps2 + p_motion;
   c_.bias_vertical_w = c_.bias_motion_w / std::max(p_.bias_vertical_forgetting_factor, 1e-10);
@@ -96,17 +123,24 @@ void AhrsFilter::update(const ImuSample& s) {
   if (s.has(kHasGyro)) update_gyro(eig(s.gyro_rad_s), dt_s);
   if (s.has(kGyroSaturated)) s_.flags |= af::kDegraded;
 
+  bool inclination_corrected = false;
   if (s.has(kHasAccel) && !zero3(s.accel_m_s2)) {
-    update_accel(eig(s.accel_m_s2), dt_s);
+    inclination_corrected = update_accel(eig(s.accel_m_s2), dt_s);
   } else {
     s_.flags |= af::kAccelIgnored;
   }
 
-  if (usable_mag(s, p_.use_mag)) {
-    const double dt_mag_s = admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
-    if (needs_update(c_.mag_current.dt_s, dt_mag_s)) set_mag_coefficients(dt_mag_s);
-    update_mag(eig(s.mag_uT), dt_mag_s);
-    s_.flags |= af::kMagUsed;
+  const bool mag = usable_mag(s, p_.use_mag);
+  if (mag || inclination_corrected) {
+    const Quat q6 = q_earth6_from_body();
+    if (inclination_corrected && (p_.motion_bias_estimation || p_.rest_bias_estimation))
+      update_bias(q6, dt_s);
+    if (mag) {
+      const double dt_mag_s = admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
+      if (needs_update(c_.mag_current.dt_s, dt_mag_s)) set_mag_coefficients(dt_mag_s);
+      update_mag(q6, eig(s.mag_uT), dt_mag_s);
+      s_.flags |= af::kMagUsed;
+    }
   }
 
   const bool starting = !s_.acc_lp.running || (p_.use_mag && s_.k_mag_init != 0.0);
@@ -130,18 +164,17 @@ void AhrsFilter::update_gyro(const Vector3d& gyro_body_rad_s, double dt_s) {
     }
   }
   s_.gyro_ms_rad2_s2 +=
-      (dt_s / p_.tau_acc_s) * (gyro_body_rad_s.squaredNorm() - s_.gyro_ms_rad2_s2);
+      (dt_s * c_.k_acc_rate) * (gyro_body_rad_s.squaredNorm() - s_.gyro_ms_rad2_s2);
   // Strapdown integration: q_gyro <- q_gyro * exp((w - b) dt / 2)
   QuatMap q_gyro(s_.q_gyro_from_body_xyzw.data());
   integrate_gyro(q_gyro, gyro_body_rad_s - eig(s_.bias_rad_s), dt_s);
   // Uncertainty: the bias uncertainty integrates into both angles.
-  const double p_max = std::max({s_.bias_p_dps2[0], s_.bias_p_dps2[4], s_.bias_p_dps2[8]});
-  const double drift = std::sqrt(p_max) * kDegToRad * dt_s;
+  const double drift = s_.bias_sigma_max_rad_s * dt_s;
   s_.sigma_incl_rad = std::min(s_.sigma_incl_rad + drift, kPi / 2);
   s_.sigma_heading_rad = std::min(s_.sigma_heading_rad + drift, kPi);
 }
 
-void AhrsFilter::update_accel(const Vector3d& acc_body_m_s2, double dt_s) {
+bool AhrsFilter::update_accel(const Vector3d& acc_body_m_s2, double dt_s) {
   // Rest detection, accel part.
   if (p_.rest_bias_estimation) {
     const auto& lp = s_.rest_acc_lp.step(acc_body_m_s2.data(), c_.rest, p_.rest_filter_tau_s, dt_s);
@@ -171,66 +204,78 @@ void AhrsFilter::update_accel(const Vector3d& acc_body_m_s2, double dt_s) {
   // Inclination correction: rotate the filtered "up", seen in the earth6 frame, onto earth up.
   QuatMap q_incl(s_.q_earth6_from_gyro_xyzw.data());
   Vector3d acc_earth6 = q_incl * Vector3d(lp[0], lp[1], lp[2]);
-  const double acc_norm = acc_earth6.norm();
-  if (!(acc_norm > 1e-9)) return;
-  acc_earth6 /= acc_norm;
+  const double acc_norm2 = acc_earth6.squaredNorm();
+  if (!(acc_norm2 > 1e-18)) return false;
+  acc_earth6 *= 1.0 / std::sqrt(acc_norm2);
   q_incl = tilt_to_up(acc_earth6) * q_incl;
-  q_incl.normalize();
-  s_.sigma_incl_rad += (dt_s / p_.tau_acc_s) * (0.5 * kDegToRad - s_.sigma_incl_rad);
+  renormalize(q_incl);
+  s_.sigma_incl_rad += (dt_s * c_.k_acc_rate) * (0.5 * kDegToRad - s_.sigma_incl_rad);
   if (!s_.acc_lp.running) s_.sigma_incl_rad = std::min(s_.sigma_incl_rad, 5.0 * kDegToRad);
+  // The correction angle about earth x and y (small-angle), for the motion bias measurement.
+  s_.bias_correction_sum_rad[0] -= acc_earth6.y();
+  s_.bias_correction_sum_rad[1] += acc_earth6.x();
+  return true;
+}
 
-  if (!p_.motion_bias_estimation && !p_.rest_bias_estimation) return;
-
-  // Gyro bias: Kalman filter on b with measurement y = H b + v.
+void AhrsFilter::update_bias(const Quat& q_earth6_from_body, double dt_s) {
+  // Gyro bias: Kalman filter on b with measurement y = H b + v, once per bias period on the
+  // period's averages (R and the correction angles are summed on every sample).
   //   rest:   y = LP(gyro), H = I
   //   motion: y = correction rate (x, y) of the inclination step, H = LP(R(q_earth6_from_body))
   //           with the low-pass of R b subtracted (VQF eq. 27-29)
+  const Matrix3d r_now = q_earth6_from_body.toRotationMatrix();
+  for (int i = 0; i < 9; ++i) s_.bias_r_dt_sum[i] += r_now.data()[i] * dt_s;
+  s_.bias_period_s += dt_s;
+  if (++s_.bias_period_samples < c_.bias_n) return;
+
+  const double period_s = s_.bias_period_s;
+  const double inv_period = 1.0 / period_s;
+  Matrix3d r;  // mean R over the period
+  for (int i = 0; i < 9; ++i) r.data()[i] = s_.bias_r_dt_sum[i] * inv_period;
+  const Eigen::Vector2d correction_rate(s_.bias_correction_sum_rad[0] * inv_period,
+                                        s_.bias_correction_sum_rad[1] * inv_period);
+  s_.bias_r_dt_sum.fill(0.0);
+  s_.bias_correction_sum_rad.fill(0.0);
+  s_.bias_period_s = 0.0;
+  s_.bias_period_samples = 0;
+
   Eigen::Map<Vector3d> bias(s_.bias_rad_s.data());
   Eigen::Map<Matrix3d> p(s_.bias_p_dps2.data());
-  const Matrix3d r = (q_incl * q_gyro).toRotationMatrix();
+  // b was constant over the period, so mean(R b) = mean(R) b.
   const Eigen::Vector2d rb_xy = (r * bias).head<2>();
-  const auto& r_lp_a = s_.motion_r_lp.step(r.data(), c_.acc, p_.tau_acc_s, dt_s);
-  const auto& rb_lp = s_.motion_b_lp.step(rb_xy.data(), c_.acc, p_.tau_acc_s, dt_s);
+  const auto& r_lp_a = s_.motion_r_lp.step(r.data(), c_.bias_lp, p_.tau_acc_s, period_s);
+  const auto& rb_lp = s_.motion_b_lp.step(rb_xy.data(), c_.bias_lp, p_.tau_acc_s, period_s);
   const Eigen::Map<const Matrix3d> r_lp(r_lp_a.data());
 
-  Matrix3d h;
-  Vector3d e, w;
-  bool measure = true;
-  if (s_.rest && p_.rest_bias_estimation) {
-    const auto& g = s_.rest_gyro_lp.y;
-    e = Vector3d(g[0], g[1], g[2]) - bias;
-    h.setIdentity();
-    w.setConstant(c_.bias_rest_w);
-  } else if (p_.motion_bias_estimation) {
-    const Vector3d rb = r_lp * bias;
-    e = Vector3d(-acc_earth6.y() / dt_s + rb_lp[0] - rb.x(),
-                 acc_earth6.x() / dt_s + rb_lp[1] - rb.y(), -rb.z());
-    h = r_lp;
-    const double scale_dps = p_.bias_motion_scale_error * std::sqrt(s_.gyro_ms_rad2_s2) / kDegToRad;
-    w = Vector3d(c_.bias_motion_w, c_.bias_motion_w, c_.bias_vertical_w) *
-        (1.0 + sq(scale_dps / p_.bias_sigma_motion_dps));
-  } else {
-    measure = false;
-  }
   // P <- P + V (the variance grows also without measurements, up to its initial value)
   const double p0 = sq(p_.bias_sigma_init_dps);
   for (int i = 0; i < 3; ++i)
     if (p(i, i) < p0) p(i, i) += c_.bias_v_dps2;
-  if (!measure) return;
+
   const double clip = p_.bias_clip_dps * kDegToRad;
-  e = e.cwiseMax(-clip).cwiseMin(clip);
-  // K = P H^T (W + H P H^T)^-1,  b <- b + K e,  P <- P - K H P
-  const Matrix3d pht = p * h.transpose();
-  Matrix3d s_mat = h * pht;
-  s_mat.diagonal() += w;
-  const Matrix3d k = pht * s_mat.inverse();
-  bias += k * e;
-  p -= k * (h * p);
+  if (s_.rest && p_.rest_bias_estimation) {
+    const auto& g = s_.rest_gyro_lp.y;
+    const Vector3d e = (Vector3d(g[0], g[1], g[2]) - bias).cwiseMax(-clip).cwiseMin(clip);
+    kalman_update(p, bias, nullptr, e, Vector3d::Constant(c_.bias_rest_w));
+  } else if (p_.motion_bias_estimation) {
+    const Matrix3d h = r_lp;
+    const Vector3d rb = h * bias;
+    const Vector3d e = Vector3d(correction_rate.x() + rb_lp[0] - rb.x(),
+                                correction_rate.y() + rb_lp[1] - rb.y(), -rb.z())
+                           .cwiseMax(-clip)
+                           .cwiseMin(clip);
+    const double scale_dps = p_.bias_motion_scale_error * std::sqrt(s_.gyro_ms_rad2_s2) / kDegToRad;
+    const Vector3d w = Vector3d(c_.bias_motion_w, c_.bias_motion_w, c_.bias_vertical_w) *
+                       (1.0 + sq(scale_dps / p_.bias_sigma_motion_dps));
+    kalman_update(p, bias, &h, e, w);
+  }
   bias = bias.cwiseMax(-clip).cwiseMin(clip);
+  s_.bias_sigma_max_rad_s = std::sqrt(p.diagonal().maxCoeff()) * kDegToRad;
 }
 
-void AhrsFilter::update_mag(const Vector3d& mag_body_uT, double dt_s) {
-  const Vector3d mag_earth6 = q_earth6_from_body() * mag_body_uT;
+void AhrsFilter::update_mag(const Quat& q_earth6_from_body, const Vector3d& mag_body_uT,
+                            double dt_s) {
+  const Vector3d mag_earth6 = q_earth6_from_body * mag_body_uT;
   // Not the earth field at all: no heading information, no reference learning.
   const double mag_norm_uT = mag_earth6.norm();
   if (mag_norm_uT < p_.mag_earth_min_uT || mag_norm_uT > p_.mag_earth_max_uT) {
@@ -243,8 +288,7 @@ void AhrsFilter::update_mag(const Vector3d& mag_body_uT, double dt_s) {
 
   if (p_.mag_disturbance_rejection) {
     // Current norm and dip (positive downwards), lightly low-passed.
-    const double norm = mag_earth6.norm();
-    double nd[2] = {norm, -std::asin(std::clamp(mag_earth6.z() / norm, -1.0, 1.0))};
+    double nd[2] = {mag_norm_uT, -std::asin(std::clamp(mag_earth6.z() / mag_norm_uT, -1.0, 1.0))};
     if (p_.mag_current_tau_s > 0.0) {
       const auto& y = s_.mag_norm_dip_lp.step(nd, c_.mag_current, p_.mag_current_tau_s, dt_s);
       nd[0] = y[0];
@@ -317,7 +361,7 @@ void AhrsFilter::update_mag(const Vector3d& mag_body_uT, double dt_s) {
   // the 6D attitude, c ~ -LP((R (b_true - b)))_up, with LP the first-order response of the
   // heading loop; so y = LP(R b)_up - c measures LP(R)_up b_true (as VQF eq. 27 for inclination).
   if (c_.bias_mag_w > 0.0) {
-    const Matrix3d r = q_earth6_from_body().toRotationMatrix();
+    const Matrix3d r = q_earth6_from_body.toRotationMatrix();
     Eigen::Map<Vector3d> bias(s_.bias_rad_s.data());
     const Vector3d r_up = r.row(2).transpose();
     const double rb_up = r_up.dot(bias);
@@ -342,6 +386,7 @@ void AhrsFilter::update_mag(const Vector3d& mag_body_uT, double dt_s) {
       bias += kg * e;
       p -= kg * pht.transpose();
       bias = bias.cwiseMax(-clip).cwiseMin(clip);
+      s_.bias_sigma_max_rad_s = std::sqrt(p.diagonal().maxCoeff()) * kDegToRad;
     }
   }
   if (k > 0.0) s_.sigma_heading_rad += k * (1.0 * kDegToRad - s_.sigma_heading_rad);

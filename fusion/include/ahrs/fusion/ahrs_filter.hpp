@@ -10,7 +10,9 @@
 //            so the magnetometer never tilts roll/pitch
 //   b:       gyro bias, a 3-state Kalman filter fed by rest detection (low-passed gyro at rest)
 //            and, in motion, by the inclination correction rate (gated, clipped); in 9D also by
-//            the heading correction rate while the field is undisturbed (vertical bias)
+//            the heading correction rate while the field is undisturbed (vertical bias). The bias
+//            is a slow quantity: its measurements are averaged over bias_update_period_s and the
+//            Kalman step runs once per period, not on every sample
 //   magnetic disturbance: field norm and dip compared with a learned reference; disturbed
 //            samples are ignored for up to mag_max_rejection_s; a new stable field is accepted
 //            after mag_new_time_s of motion
@@ -53,6 +55,11 @@ struct AhrsParams {
   // 9D: steady-state uncertainty of the vertical bias from heading corrections [deg/s]
   // (0 disables); raising it makes the magnetometer move the bias less.
   double bias_sigma_mag_dps = 0.0;
+  // Period of the bias Kalman step [s]: the rest and motion measurements (and the low-passes they
+  // need) are averaged over it. Raising it costs less per sample and learns in coarser steps (the
+  // learning speed is set by the sigmas and bias_forgetting_time_s, not by this); 0 updates on
+  // every sample. Keep it well below tau_acc_s and rest_min_s.
+  double bias_update_period_s = 0.05;
 
   // Rest detection: all conditions held for rest_min_s.
   double rest_min_s = 1.5;         // raising it needs longer stillness before bias learning
@@ -120,6 +127,10 @@ struct AhrsParams {
       "9D vertical-bias uncertainty from heading corrections [deg/s], 0 = off; raising it "
       "makes the magnetometer move the bias less",
       config::Range{0.0, 100.0});
+    v("bias_update_period_s", bias_update_period_s,
+      "period of the bias Kalman step, measurements averaged over it [s]; raising it costs "
+      "less, 0 = every sample",
+      config::Range{0.0, 1.0});
     v("rest_min_s", rest_min_s, "stillness needed before rest is detected [s]",
       config::Range{0.0, 100.0});
     v("rest_filter_tau_s", rest_filter_tau_s, "low-pass of the rest detector [s]",
@@ -181,10 +192,16 @@ class AhrsFilter final : public AttitudeFilter {
     double delta_rad = 0.0;  // heading offset: earth from earth6, about up
     Vec3 bias_rad_s{};
     std::array<double, 9> bias_p_dps2{};  // bias covariance, column-major [(deg/s)^2]
+    double bias_sigma_max_rad_s = 0.0;    // sqrt of P's largest diagonal entry [rad/s]
 
     detail::LowPass2<3> acc_lp;       // specific force in the near-inertial frame
     detail::LowPass2<9> motion_r_lp;  // R(q_earth6_from_body), low-passed like acc_lp
     detail::LowPass2<2> motion_b_lp;  // (R b)_xy, low-passed like acc_lp
+    // Sums over the current bias period: R dt, the inclination correction angles (x, y), time.
+    std::array<double, 9> bias_r_dt_sum{};
+    std::array<double, 2> bias_correction_sum_rad{};
+    double bias_period_s = 0.0;
+    int bias_period_samples = 0;
     detail::LowPass2<3> rest_gyro_lp;
     detail::LowPass2<3> rest_acc_lp;
     double rest_s = 0.0;
@@ -231,15 +248,22 @@ class AhrsFilter final : public AttitudeFilter {
 
  private:
   void update_gyro(const Eigen::Vector3d& gyro_body_rad_s, double dt_s);
-  void update_accel(const Eigen::Vector3d& acc_body_m_s2, double dt_s);
-  void update_mag(const Eigen::Vector3d& mag_body_uT, double dt_s);
+  // Returns false when there was no inclination correction (no usable filtered accel).
+  bool update_accel(const Eigen::Vector3d& acc_body_m_s2, double dt_s);
+  void update_bias(const Quat& q_earth6_from_body, double dt_s);
+  void update_mag(const Quat& q_earth6_from_body, const Eigen::Vector3d& mag_body_uT, double dt_s);
   void set_coefficients(double dt_s);
   void set_mag_coefficients(double dt_s);
 
   // Coefficients derived from the parameters and the current sample periods (VQF "coeffs").
   struct Coefficients {
     detail::Butter2 acc, rest;
-    double bias_v_dps2 = 0.0;  // bias variance growth per accel sample
+    double k_acc_rate = 0.0;  // 1 / tau_acc_s
+    // The bias Kalman step: every bias_n accel samples (period bias_n * acc.dt_s), with the
+    // low-pass of R and R b at that period.
+    int bias_n = 1;
+    detail::Butter2 bias_lp;
+    double bias_v_dps2 = 0.0;  // bias variance growth per bias period
     double bias_motion_w = 0.0, bias_vertical_w = 0.0, bias_rest_w = 0.0;
     detail::Butter2 mag_current;
     double k_mag = 0.0, k_mag_ref = 0.0, bias_mag_w = 0.0, bias_v_mag_dps2 = 0.0;

@@ -97,24 +97,66 @@ inline double gain_from_tau(double tau_s, double dt_s) {
   return 1.0 - std::exp(-dt_s / tau_s);
 }
 
-// q <- q * exp(w dt / 2): exact integration of a constant body rate over dt.
+// q / |q| for a q that is unit up to rounding, as after multiplying unit quaternions: one Newton
+// step of 1 / sqrt(n2), whose error 3/8 (n2 - 1)^2 is below double rounding when
+// |n2 - 1| < 1e-8; anything further off is normalised exactly.
+template <class Q>
+void renormalize(Q& q) {
+  const double n2 = q.coeffs().squaredNorm();
+  if (std::abs(n2 - 1.0) < 1e-8) {
+    q.coeffs() *= 1.5 - 0.5 * n2;
+  } else {
+    q.coeffs() *= 1.0 / std::sqrt(n2);
+  }
+}
+
+// q <- q * exp(w dt / 2): exact integration of a constant body rate over dt. For half-angles
+// below 0.1 rad (57 rad/s at 1 kHz, 5.7 rad/s at 100 Hz) cos and sin(x)/x come from their
+// Taylor series, truncated where the next term is below 3e-17: no sqrt, no trigonometry.
 template <class Q>
 void integrate_gyro(Q&& q_earth_from_body, const Eigen::Vector3d& w_body_rad_s, double dt_s) {
-  const double rate = w_body_rad_s.norm();
-  if (rate <= 1e-300) return;
-  const double half = 0.5 * rate * dt_s;
-  const double s = std::sin(half) / rate;
-  const Quat dq(std::cos(half), s * w_body_rad_s.x(), s * w_body_rad_s.y(), s * w_body_rad_s.z());
+  const double rate2 = w_body_rad_s.squaredNorm();
+  if (!(rate2 > 0.0)) return;
+  const double h2 = 0.25 * dt_s * dt_s * rate2;  // (half the rotation angle)^2
+  double c, s_over_rate;                         // cos(h), sin(h) / rate
+  if (h2 < 0.01) {
+    c = 1.0 + h2 * (-1.0 / 2.0 + h2 * (1.0 / 24.0 + h2 * (-1.0 / 720.0 + h2 * (1.0 / 40320.0))));
+    const double sinc =
+        1.0 + h2 * (-1.0 / 6.0 + h2 * (1.0 / 120.0 + h2 * (-1.0 / 5040.0 + h2 * (1.0 / 362880.0))));
+    s_over_rate = 0.5 * dt_s * sinc;
+  } else {
+    const double rate = std::sqrt(rate2);
+    const double half = 0.5 * rate * dt_s;
+    c = std::cos(half);
+    s_over_rate = std::sin(half) / rate;
+  }
+  const Quat dq(c, s_over_rate * w_body_rad_s.x(), s_over_rate * w_body_rad_s.y(),
+                s_over_rate * w_body_rad_s.z());
   q_earth_from_body = q_earth_from_body * dq;
-  q_earth_from_body.normalize();
+  renormalize(q_earth_from_body);
 }
 
 // Rotation taking the unit vector v to earth up (0, 0, 1) by the shortest path; for v exactly
 // down (antiparallel) the rotation is 180 deg about earth x.
 inline Quat tilt_to_up(const Eigen::Vector3d& v_unit) {
   const double qw = std::sqrt(std::max(0.0, (v_unit.z() + 1.0) * 0.5));
-  if (qw > 1e-6) return Quat(qw, 0.5 * v_unit.y() / qw, -0.5 * v_unit.x() / qw, 0.0);
+  if (qw > 1e-6) {
+    const double k = 0.5 / qw;
+    return Quat(qw, k * v_unit.y(), -k * v_unit.x(), 0.0);
+  }
   return Quat(0.0, 1.0, 0.0, 0.0);
+}
+
+// Inverse of a symmetric positive definite 3x3 matrix (adjugate over determinant; only the upper
+// triangle is read).
+inline Eigen::Matrix3d inverse_sym3(const Eigen::Matrix3d& m) {
+  const double a = m(0, 0), b = m(0, 1), c = m(0, 2), d = m(1, 1), e = m(1, 2), f = m(2, 2);
+  const double ca = d * f - e * e, cb = c * e - b * f, cc = b * e - c * d;
+  const double inv_det = 1.0 / (a * ca + b * cb + c * cc);
+  const double cd = a * f - c * c, ce = b * c - a * e, cf = a * d - b * b;
+  Eigen::Matrix3d out;
+  out << ca, cb, cc, cb, cd, ce, cc, ce, cf;
+  return out * inv_det;
 }
 
 // Second-order Butterworth low-pass with cutoff fc = sqrt(2) / (2 pi tau), so its step response's
