@@ -151,32 +151,50 @@ TEST(Mpu9250Driver, BadSettingsAreRejectedByKey) {
 }
 
 // ---------------------------------------------------------------- values
-// Known failing at the end of the first session (see the issue note): disabled so the
-// rest of the suite gates CI; re-enable when fixed.
-TEST(Mpu9250Driver, DISABLED_MagnetometerAdjustedInItsOwnAxesThenMapped) {
-  EmulatorOptions o;
-  o.asa = {128 + 64, 128, 128 - 64};  // X x1.25, Y x1.0, Z x0.75 (AK8963 axes)
-  Rig r(quiet_motion(), o, params());
-  r.drv.init();
-  ImuSample s;
-  int n = 0;
-  for (int i = 0; i < 300; ++i) {
-    ASSERT_TRUE(r.drv.next(s));
-    if (!s.has(sample_flags::kHasMag)) continue;
-    EmulatorTruth t;
-    ASSERT_TRUE(r.emu.truth_near(s.t_ns, t));
-    // body x = AK y (adj 1.0), body y = AK x (adj 1.25), body z = -AK z (adj 0.75)
-    EXPECT_NEAR(s.mag_uT[0], t.mag_uT[0], 0.5 * 0.15 * 1.0 + 1e-9);
-    EXPECT_NEAR(s.mag_uT[1], t.mag_uT[1], 0.5 * 0.15 * 1.25 + 1e-9);
-    EXPECT_NEAR(s.mag_uT[2], t.mag_uT[2], 0.5 * 0.15 * 0.75 + 1e-9);
-    ++n;
+// The fuse-ROM adjustment applies in the AK8963's axes, before the mapping onto the body axes,
+// on every access path: the internal I2C master over I2C (FIFO) and over SPI (data-ready, the
+// registers EXT_SENS_DATA), and bypass (the AK8963 read at 0x0C). Only samples with kHasMag
+// carry a field: the others (9 in 10 at 1 kHz with a 100 Hz AK8963) have mag_uT = 0.
+TEST(Mpu9250Driver, MagnetometerAdjustedInItsOwnAxesThenMapped) {
+  struct Path {
+    const char* bus;
+    const char* mode;
+    const char* mag;
+  };
+  for (const Path path : {Path{"i2c", "fifo", "master"}, Path{"spi", "data_ready", "master"},
+                          Path{"i2c", "data_ready", "bypass"}}) {
+    SCOPED_TRACE(std::string(path.bus) + " " + path.mode + " " + path.mag);
+    EmulatorOptions o;
+    o.spi = std::string(path.bus) == "spi";
+    o.asa = {128 + 64, 128, 128 - 64};  // X x1.25, Y x1.0, Z x0.75 (AK8963 axes)
+    Rig r(quiet_motion(), o, params(path.bus, path.mode, path.mag));
+    r.drv.init();
+    ImuSample s, last_mag;
+    int n = 0;
+    for (int i = 0; i < 300; ++i) {
+      ASSERT_TRUE(r.drv.next(s));
+      if (!s.has(sample_flags::kHasMag)) {
+        EXPECT_EQ(s.mag_uT, (Vec3{0.0, 0.0, 0.0}));  // no stale field served as new
+        continue;
+      }
+      EmulatorTruth t;
+      ASSERT_TRUE(r.emu.truth_near(s.t_ns, t));
+      // body x = AK y (adj 1.0), body y = AK x (adj 1.25), body z = -AK z (adj 0.75)
+      EXPECT_NEAR(s.mag_uT[0], t.mag_uT[0], 0.5 * 0.15 * 1.0 + 1e-9);
+      EXPECT_NEAR(s.mag_uT[1], t.mag_uT[1], 0.5 * 0.15 * 1.25 + 1e-9);
+      EXPECT_NEAR(s.mag_uT[2], t.mag_uT[2], 0.5 * 0.15 * 0.75 + 1e-9);
+      last_mag = s;
+      ++n;
+    }
+    EXPECT_GE(n, 25);
+    // The field has sizeable x and y components, so applying ASA after the mapping would be off
+    // by several uT: the test above tells the two orders apart.
+    EXPECT_GT(std::abs(last_mag.mag_uT[0]) * 0.25, 2.0);
+    EXPECT_GT(std::abs(last_mag.mag_uT[1]) * 0.25, 1.0);
+    EXPECT_DOUBLE_EQ(r.drv.info().mag_adjustment[0], 1.25);
+    EXPECT_DOUBLE_EQ(r.drv.info().mag_adjustment[1], 1.0);
+    EXPECT_DOUBLE_EQ(r.drv.info().mag_adjustment[2], 0.75);
   }
-  EXPECT_GE(n, 25);
-  // The field has sizeable x and y components, so applying ASA after the mapping would be off
-  // by several uT: the test above tells the two orders apart.
-  EXPECT_GT(std::abs(s.mag_uT[0]) * 0.25, 2.0);
-  EXPECT_DOUBLE_EQ(r.drv.info().mag_adjustment[0], 1.25);
-  EXPECT_DOUBLE_EQ(r.drv.info().mag_adjustment[2], 0.75);
 }
 
 TEST(Mpu9250Driver, ScaleFactorsForEveryRange) {
@@ -434,9 +452,7 @@ TEST(Mpu9250Driver, OneKilohertzFifoOverI2cLosesNothing) {
               res.samples, res.max_t_err_ms, res.filter_rms_deg, res.ideal_rms_deg);
 }
 
-// Known failing at the end of the first session (see the issue note): disabled so the
-// rest of the suite gates CI; re-enable when fixed.
-TEST(Mpu9250Driver, DISABLED_OneKilohertzDataReadyOverSpiLosesNothing) {
+TEST(Mpu9250Driver, OneKilohertzDataReadyOverSpiLosesNothing) {
   const RunResult res = run_1khz(params("spi", "data_ready"), spi_options(), 6.0);
   expect_clean_run(res, 6.0, 16.4);
   std::printf("spi data_ready: %d samples, t err max %.3f ms, filter rms %.3f deg (ideal %.3f)\n",

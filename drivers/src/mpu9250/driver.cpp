@@ -116,8 +116,9 @@ Mpu9250Driver::Mpu9250Driver(RegisterBus& bus, const Mpu9250Params& params)
 }
 
 // ---------------------------------------------------------------- transfers
-bool Mpu9250Driver::rd(std::uint8_t reg, std::uint8_t* data, std::size_t n) {
+bool Mpu9250Driver::rd(std::uint8_t reg, std::uint8_t* data, std::size_t n, TimeNs* t_start) {
   for (int attempt = 0;; ++attempt) {
+    if (t_start) *t_start = bus_.now_ns();
     if (bus_.read(address_, reg, data, n) == BusStatus::kOk) return true;
     if (attempt >= p_.retries) break;
     ++stats_.retries;
@@ -279,6 +280,7 @@ void Mpu9250Driver::configure() {
     must_wr(reg::kUserCtrl, user_ctrl_, "USER_CTRL (FIFO_EN)");
   }
   std::uint8_t st = 0;
+  t_last_status_read_ns_ = bus_.now_ns();
   must_rd(reg::kIntStatus, &st, 1, "INT_STATUS");  // clears stale flags
   bus_.set_speed(BusSpeed::kData);
   const TimeNs now = bus_.now_ns();
@@ -391,12 +393,12 @@ Mpu9250Driver::Acquire Mpu9250Driver::acquire() {
   return a;
 }
 
-// Sample time of the newest of n_new samples, knowing it was taken before t_upper_ns.
+// FIFO: sample time of the newest of n_new samples, knowing it was taken before t_upper_ns.
 // Lower-envelope tracking: predicted = last + n T; an upper bound below the prediction moves
 // the grid down at once, above it the grid creeps up by 5 % of the difference (clock drift).
-// In data-ready mode a difference of whole periods means samples were overwritten (missed).
-TimeNs Mpu9250Driver::stamp_newest(TimeNs t_upper_ns, int n_new, bool allow_missed, int& missed) {
-  missed = 0;
+// The polls run on their own 5 ms schedule, so their upper bounds fall at every phase of the
+// sample grid and the envelope finds it.
+TimeNs Mpu9250Driver::stamp_fifo_newest(TimeNs t_upper_ns, int n_new) {
   const TimeNs T = s_.period_ns;
   if (!clock_valid_) {
     clock_valid_ = true;
@@ -404,19 +406,47 @@ TimeNs Mpu9250Driver::stamp_newest(TimeNs t_upper_ns, int n_new, bool allow_miss
     return t_last_sample_ns_;
   }
   const TimeNs predicted = t_last_sample_ns_ + n_new * T;
-  TimeNs err = t_upper_ns - predicted;
-  TimeNs t = predicted;
-  if (err < 0) {
-    t = t_upper_ns;
-  } else {
-    if (allow_missed && err >= T) {
-      missed = static_cast<int>(err / T);
-      t += missed * T;
-      err -= missed * T;
-    }
-    t += err / 20;
-  }
+  const TimeNs err = t_upper_ns - predicted;
+  TimeNs t = err < 0 ? t_upper_ns : predicted + err / 20;
   t = std::max(t, t_last_sample_ns_ + 1);
+  t_last_sample_ns_ = t;
+  return t;
+}
+
+// Data-ready: time of the sample just read, known to lie in [t_lower_ns, t_upper_ns] (the
+// previous INT_STATUS read cleared RAW_DATA_RDY, and the read that found it set ended at
+// t_upper_ns). The polls follow the stamps here, so an upper bound alone never corrects a
+// stamp that is late (it only creeps later, by up to a whole period): both bounds are needed.
+// The chip samples on a grid of period T, so earlier brackets carry over: the interval
+// [grid_lo, grid_hi] known for the previous sample, moved by T and widened by the clock
+// tolerance (1 %), is intersected with the new bracket, and the stamp is its middle, never
+// further from the true data-ready time than half the bracket. An empty intersection (the
+// chip's clock jumped) restarts from the new bracket. A lower bound past the moved interval
+// means that whole samples were overwritten before being read: they are counted as missed.
+TimeNs Mpu9250Driver::stamp_bracketed(TimeNs t_lower_ns, TimeNs t_upper_ns, int& missed) {
+  missed = 0;
+  const TimeNs T = s_.period_ns;
+  TimeNs lo = t_lower_ns, hi = t_upper_ns;
+  if (clock_valid_) {
+    const TimeNs slack = T / 100 + 1000;
+    TimeNs pred_lo = grid_lo_ns_ + T - slack;
+    TimeNs pred_hi = grid_hi_ns_ + T + slack;
+    if (t_lower_ns > pred_hi) {
+      missed = static_cast<int>((t_lower_ns - pred_hi + T - 1) / T);
+      pred_lo += missed * T;
+      pred_hi += missed * T;
+    }
+    lo = std::max(lo, pred_lo);
+    hi = std::min(hi, pred_hi);
+    if (lo > hi) {
+      lo = t_lower_ns;
+      hi = t_upper_ns;
+    }
+  }
+  clock_valid_ = true;
+  grid_lo_ns_ = lo;
+  grid_hi_ns_ = hi;
+  const TimeNs t = std::max(lo + (hi - lo) / 2, t_last_sample_ns_ + 1);
   t_last_sample_ns_ = t;
   return t;
 }
@@ -445,18 +475,21 @@ Mpu9250Driver::Acquire Mpu9250Driver::acquire_fifo() {
     ++stats_.fifo_resyncs;
     return reset_fifo() ? Acquire::kNothing : Acquire::kFailure;
   }
-  const int n = std::min(count / packet_bytes_, kMaxBatch);
+  const int n_in_fifo = count / packet_bytes_;
+  const int n = std::min(n_in_fifo, kMaxBatch);
   if (n == 0) return Acquire::kNothing;
   if (!rd(reg::kFifoRW, buf_.data(), static_cast<std::size_t>(n * packet_bytes_))) {
     reset_fifo();  // how much was popped is unknown: start clean
     return Acquire::kFailure;
   }
-  int missed = 0;
-  const TimeNs t_newest = stamp_newest(t_upper, n, false, missed);
+  // The newest packet read was taken before the count read ended; packets left in the FIFO
+  // (a batch limit) are younger than it, by whole periods.
+  const TimeNs T = s_.period_ns;
+  const TimeNs t_newest = stamp_fifo_newest(t_upper - (n_in_fifo - n) * T, n);
   for (int i = 0; i < n; ++i) {
     ImuSample& s = batch_[i];
     decode(&buf_[static_cast<std::size_t>(i * packet_bytes_)], s);
-    s.t_ns = t_newest - (n - 1 - i) * s_.period_ns;
+    s.t_ns = t_newest - (n - 1 - i) * T;
   }
   batch_head_ = 0;
   batch_count_ = n;
@@ -466,19 +499,29 @@ Mpu9250Driver::Acquire Mpu9250Driver::acquire_fifo() {
 }
 
 Mpu9250Driver::Acquire Mpu9250Driver::acquire_data_ready() {
+  // Polls start `lead` before the predicted data-ready time and repeat every `spacing` until
+  // RAW_DATA_RDY is set: the sample is then bracketed by the last two INT_STATUS reads.
+  const TimeNs T = s_.period_ns;
+  const TimeNs spacing = std::clamp<TimeNs>(T / 20, 50'000, 500'000);
+  const TimeNs lead = 2 * spacing;
   wait_until(next_poll_ns_);
   // INT_STATUS and the output registers in one burst (0x3A..): the data belong to the status.
-  if (!rd(reg::kIntStatus, buf_.data(), static_cast<std::size_t>(1 + packet_bytes_)))
+  TimeNs t_start = 0;
+  if (!rd(reg::kIntStatus, buf_.data(), static_cast<std::size_t>(1 + packet_bytes_), &t_start))
     return Acquire::kFailure;
   const TimeNs t_upper = bus_.now_ns();
+  // The previous INT_STATUS read cleared DATA_RDY: a sample flagged now was taken after it
+  // started; and it is the newest, so it was taken less than a period before this read began.
+  const TimeNs t_lower = std::max(t_last_status_read_ns_, t_start - T);
+  t_last_status_read_ns_ = t_start;
   if (!(buf_[0] & bits::kRawDataRdyInt)) {
-    next_poll_ns_ = t_upper + std::max<TimeNs>(s_.period_ns / 10, 50'000);
+    next_poll_ns_ = t_upper + spacing;
     return Acquire::kNothing;
   }
   int missed = 0;
   ImuSample& s = batch_[0];
   decode(buf_.data() + 1, s);
-  s.t_ns = stamp_newest(t_upper, 1, true, missed);
+  s.t_ns = stamp_bracketed(t_lower, t_upper, missed);
   if (missed > 0) {
     stats_.missed_samples += static_cast<std::uint64_t>(missed);
     if (!(s.flags & sample_flags::kGapBefore)) {
@@ -489,7 +532,7 @@ Mpu9250Driver::Acquire Mpu9250Driver::acquire_data_ready() {
   batch_head_ = 0;
   batch_count_ = 1;
   if (s_.mag == MagAccess::kBypass) poll_bypass_mag(s);
-  next_poll_ns_ = s.t_ns + s_.period_ns;
+  next_poll_ns_ = s.t_ns + T - lead;
   last_new_data_ns_ = t_upper;
   return Acquire::kSamples;
 }

@@ -8,8 +8,12 @@
 //
 // next(): one sample in SI units, body frame = accel/gyro axes, the magnetometer mapped from
 // the AK8963 axes after its sensitivity adjustment (mag x = accel y, mag y = accel x,
-// mag z = -accel z). Timestamps come from the bus clock, placed on the sample grid by a
-// lower-envelope tracker (each read gives an upper bound of the newest sample's time).
+// mag z = -accel z). Timestamps come from the bus clock and mark the chip's sampling
+// instant, not the read. FIFO: a lower-envelope tracker places the batches on the sample grid
+// (each read bounds the newest sample's time from above, at every phase of the grid).
+// Data-ready: the polls start just before the predicted data-ready time and repeat until the
+// flag is set, so the poll that found nothing and the one that found the sample bracket it;
+// the brackets are intersected on the sample grid (see stamp_bracketed).
 // Faults: a NACK or timeout is retried `retries` times; `reinit_after_failures` consecutive
 // failures re-initialise the chip; the first sample after any loss carries kGapBefore; data are
 // only taken when the chip says they are new (RAW_DATA_RDY, FIFO count, AK8963 DRDY), never
@@ -102,7 +106,8 @@ class Mpu9250Driver final : public SampleSource {
   enum class Acquire : std::uint8_t { kSamples, kNothing, kFailure };
 
   // transfers with retries
-  bool rd(std::uint8_t reg, std::uint8_t* data, std::size_t n);
+  // t_start: bus time at the start of the attempt that succeeded.
+  bool rd(std::uint8_t reg, std::uint8_t* data, std::size_t n, TimeNs* t_start = nullptr);
   bool wr(std::uint8_t reg, std::uint8_t value);
   void must_rd(std::uint8_t reg, std::uint8_t* data, std::size_t n, const char* what);
   void must_wr(std::uint8_t reg, std::uint8_t value, const char* what);
@@ -124,7 +129,8 @@ class Mpu9250Driver final : public SampleSource {
   bool reset_fifo();
   void recover();
   void wait_until(TimeNs t_ns);
-  TimeNs stamp_newest(TimeNs t_upper_ns, int n_new, bool allow_missed, int& missed);
+  TimeNs stamp_fifo_newest(TimeNs t_upper_ns, int n_new);
+  TimeNs stamp_bracketed(TimeNs t_lower_ns, TimeNs t_upper_ns, int& missed);
   void read_average(int n, Vec3& gyro_lsb, Vec3& accel_lsb);
 
   RegisterBus& bus_;
@@ -142,6 +148,8 @@ class Mpu9250Driver final : public SampleSource {
   TimeNs next_mag_poll_ns_ = 0;
   bool clock_valid_ = false;
   TimeNs t_last_sample_ns_ = 0;
+  TimeNs grid_lo_ns_ = 0, grid_hi_ns_ = 0;  // bounds of the last stamped sample's true time
+  TimeNs t_last_status_read_ns_ = 0;        // start of the last INT_STATUS read (clears DATA_RDY)
   bool gap_pending_ = false;
   bool initialised_ = false;
   int consecutive_failures_ = 0;
