@@ -67,14 +67,20 @@ bool sqrt_spd(const Matrix3d& M, Matrix3d& root) {
 // solved as the generalised eigenproblem C1^-1 (S11 - S12 S22^-1 S21) v1 = lambda v1, largest
 // lambda, v2 = -S22^-1 S21 v1. Gives |A (x - b)| = 1 in normalised coordinates.
 bool li_griffiths(const Points& p, Matrix3d& A, Vector3d& b) {
+  // Scatter matrix S = sum d d^T, accumulated in blocks of 64 points (one small product each).
+  constexpr int kBlock = 64;
   Eigen::Matrix<double, 10, 10> S = Eigen::Matrix<double, 10, 10>::Zero();
+  Eigen::Matrix<double, 10, kBlock> D = Eigen::Matrix<double, 10, kBlock>::Zero();
+  int filled = 0;
   for (const auto& v : p) {
     const double x = v.x(), y = v.y(), z = v.z();
-    Eigen::Matrix<double, 10, 1> d;
-    d << x * x, y * y, z * z, 2 * y * z, 2 * x * z, 2 * x * y, 2 * x, 2 * y, 2 * z, 1.0;
-    S.selfadjointView<Eigen::Lower>().rankUpdate(d);
+    D.col(filled) << x * x, y * y, z * z, 2 * y * z, 2 * x * z, 2 * x * y, 2 * x, 2 * y, 2 * z, 1.0;
+    if (++filled == kBlock) {
+      S.noalias() += D * D.transpose();
+      filled = 0;
+    }
   }
-  S = S.selfadjointView<Eigen::Lower>();
+  if (filled > 0) S.noalias() += D.leftCols(filled) * D.leftCols(filled).transpose();
   const Eigen::Matrix<double, 6, 6> S11 = S.topLeftCorner<6, 6>();
   const Eigen::Matrix<double, 6, 4> S12 = S.topRightCorner<6, 4>();
   const Eigen::Matrix<double, 4, 4> S22 = S.bottomRightCorner<4, 4>();
@@ -88,13 +94,25 @@ bool li_griffiths(const Points& p, Matrix3d& A, Vector3d& b) {
   if (!E.allFinite()) return false;
   Eigen::EigenSolver<Eigen::Matrix<double, 6, 6>> es(E);
   if (es.info() != Eigen::Success) return false;
+  // The solution is the eigenvector on the ellipsoid side of the constraint (v^T C1 v > 0),
+  // and of those the one of least cost v^T M v / v^T C1 v (= lambda). With noise exactly one
+  // eigenvalue is positive; on exact data the solution's eigenvalue is 0 up to rounding (either
+  // sign), so choosing "the largest positive eigenvalue" would fail there.
   int best = -1;
+  double best_cost = 0.0;
   for (int i = 0; i < 6; ++i) {
-    if (std::abs(es.eigenvalues()[i].imag()) > 1e-9 * std::abs(es.eigenvalues()[i].real()))
-      continue;
-    if (best < 0 || es.eigenvalues()[i].real() > es.eigenvalues()[best].real()) best = i;
+    const auto lam = es.eigenvalues()[i];
+    if (std::abs(lam.imag()) > 1e-9 * std::max(1.0, std::abs(lam.real()))) continue;
+    const Eigen::Matrix<double, 6, 1> v = es.eigenvectors().col(i).real();
+    const double vcv = v.dot(C1 * v);
+    if (!(vcv > 1e-12 * v.squaredNorm())) continue;
+    const double c = v.dot(M * v) / vcv;
+    if (best < 0 || c < best_cost) {
+      best = i;
+      best_cost = c;
+    }
   }
-  if (best < 0 || !(es.eigenvalues()[best].real() > 0.0)) return false;
+  if (best < 0) return false;
   const Eigen::Matrix<double, 6, 1> v1 = es.eigenvectors().col(best).real();
   const Eigen::Matrix<double, 4, 1> v2 = -S22inv_S21 * v1;
   Matrix3d Q;
@@ -113,7 +131,8 @@ bool li_griffiths(const Points& p, Matrix3d& A, Vector3d& b) {
   return A.allFinite() && b.allFinite();
 }
 
-// ---- Geometric fit: minimise sum (|A (x - b)| - 1)^2 by Levenberg-Marquardt, for one of
+// ---- Geometric fit: minimise sum e^2, e = (|A (x - b)| - 1) / |A^T n| (the point's distance
+// from the ellipsoid in the sensor's space, to first order) by Levenberg-Marquardt, for one of
 // the models (parameters in order): full = symmetric A (A11 A12 A13 A22 A23 A33) + b;
 // diagonal = (A11 A22 A33) + b; sphere = (a) + b; offset = b only with A fixed.
 enum class Model { kFull, kDiagonal, kSphere, kOffset };
@@ -154,30 +173,64 @@ struct GeoState {
   Vector3d b;
 };
 
-// d(|A d|)/d(params) for one point, and the residual.
+// a^T E_k c for the six symmetric basis matrices E_k of A (A11 A12 A13 A22 A23 A33).
+Eigen::Matrix<double, 6, 1> sym_terms(const Vector3d& a, const Vector3d& c) {
+  Eigen::Matrix<double, 6, 1> t;
+  t << a[0] * c[0], a[0] * c[1] + a[1] * c[0], a[0] * c[2] + a[2] * c[0], a[1] * c[1],
+      a[1] * c[2] + a[2] * c[1], a[2] * c[2];
+  return t;
+}
+
+// The residual of one point: its distance from the ellipsoid |A (x - b)| = target in the
+// sensor's own space, to first order (Sampson): e = (|y| - target) / |A^T n|, y = A (x - b),
+// n = y / |y|. The plain |y| - target is a distance in the calibrated space; its noise variance
+// sigma^2 n^T A A^T n depends on A, so minimising it shrinks A along the normals and biases the
+// fit by O(sigma^2), which a partial (hemisphere) coverage amplifies about a hundredfold (1 %
+// noise: 1 % shape error). With isotropic sensor noise the normalised residual has variance
+// sigma^2 whatever A is, and its least squares is the maximum-likelihood fit to first order.
+double point_residual(const GeoState& s, const Vector3d& x, double target) {
+  const Vector3d y = s.A * (x - s.b);
+  const double nu = y.norm();
+  const Vector3d n = nu > 0.0 ? Vector3d(y / nu) : Vector3d::UnitX();
+  const double gamma = (s.A.transpose() * n).norm();
+  return gamma > 0.0 ? (nu - target) / gamma : nu - target;
+}
+
+// d(e)/d(params) for one point (parameter order of the model), and the residual e. With
+// nu = |y|, g = A^T n, gamma = |g|, w = (I - n n^T) A A^T n / nu:
+//   d nu    = n^T dA d - g^T db
+//   d gamma = (w^T dA d + n^T dA g - (A^T w)^T db) / gamma
+//   d e     = d nu / gamma - e d gamma / gamma
 double point_jacobian(Model m, const GeoState& s, const Vector3d& x, double target,
                       Eigen::Matrix<double, 9, 1>& J) {
   const Vector3d d = x - s.b;
-  const Vector3d u = s.A * d;
-  const double nu = u.norm();
-  const Vector3d n = nu > 0.0 ? Vector3d(u / nu) : Vector3d::UnitX();
-  const Vector3d db = -(s.A.transpose() * n);
+  const Vector3d y = s.A * d;
+  const double nu = y.norm();
+  const Vector3d n = nu > 0.0 ? Vector3d(y / nu) : Vector3d::UnitX();
+  const Vector3d g = s.A.transpose() * n;
+  double gamma = g.norm();
+  if (!(gamma > 0.0)) gamma = 1.0;
+  const double e = (nu - target) / gamma;
+  const Vector3d Mn = s.A * g;
+  const Vector3d w = nu > 0.0 ? Vector3d((Mn - n * n.dot(Mn)) / nu) : Vector3d::Zero();
+  const Eigen::Matrix<double, 6, 1> dA =
+      (sym_terms(n, d) - (e / gamma) * (sym_terms(w, d) + sym_terms(n, g))) / gamma;
+  const Vector3d db = (-g + (e / gamma) * (s.A.transpose() * w)) / gamma;
   switch (m) {
     case Model::kFull:
-      J << n[0] * d[0], n[0] * d[1] + n[1] * d[0], n[0] * d[2] + n[2] * d[0], n[1] * d[1],
-          n[1] * d[2] + n[2] * d[1], n[2] * d[2], db[0], db[1], db[2];
+      J << dA[0], dA[1], dA[2], dA[3], dA[4], dA[5], db[0], db[1], db[2];
       break;
     case Model::kDiagonal:
-      J << n[0] * d[0], n[1] * d[1], n[2] * d[2], db[0], db[1], db[2], 0, 0, 0;
+      J << dA[0], dA[3], dA[5], db[0], db[1], db[2], 0, 0, 0;
       break;
     case Model::kSphere:
-      J << n.dot(d), db[0], db[1], db[2], 0, 0, 0, 0, 0;
+      J << dA[0] + dA[3] + dA[5], db[0], db[1], db[2], 0, 0, 0, 0, 0;
       break;
     case Model::kOffset:
       J << db[0], db[1], db[2], 0, 0, 0, 0, 0, 0;
       break;
   }
-  return nu - target;
+  return e;
 }
 
 GeoState apply_step(Model m, const GeoState& s, const VecX& delta) {
@@ -210,7 +263,7 @@ double cost(const GeoState& s, const Points& p, const std::vector<char>& use, do
   double c = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!use[i]) continue;
-    const double e = (s.A * (p[i] - s.b)).norm() - target;
+    const double e = point_residual(s, p[i], target);
     c += e * e;
   }
   return c;
@@ -220,16 +273,25 @@ double cost(const GeoState& s, const Points& p, const std::vector<char>& use, do
 void normal_equations(Model m, const GeoState& s, const Points& p, const std::vector<char>& use,
                       double target, MatX& JtJ, VecX& Jte) {
   const int np = model_params(m);
+  // Jacobian rows in blocks of 64 points, each block added with one small matrix product
+  // (several times faster than a rank-1 update per point).
+  constexpr int kBlock = 64;
   Eigen::Matrix<double, 9, 9> H = Eigen::Matrix<double, 9, 9>::Zero();
   Eigen::Matrix<double, 9, 1> g = Eigen::Matrix<double, 9, 1>::Zero();
-  Eigen::Matrix<double, 9, 1> J;
+  Eigen::Matrix<double, 9, kBlock> B = Eigen::Matrix<double, 9, kBlock>::Zero();
+  Eigen::Matrix<double, 9, 1> J = Eigen::Matrix<double, 9, 1>::Zero();
+  int k = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!use[i]) continue;
     const double e = point_jacobian(m, s, p[i], target, J);
-    H.selfadjointView<Eigen::Lower>().rankUpdate(J);
+    B.col(k) = J;
     g += e * J;
+    if (++k == kBlock) {
+      H.noalias() += B * B.transpose();
+      k = 0;
+    }
   }
-  H = H.selfadjointView<Eigen::Lower>();
+  if (k > 0) H.noalias() += B.leftCols(k) * B.leftCols(k).transpose();
   JtJ = H.topLeftCorner(np, np);
   Jte = g.head(np);
 }
@@ -273,7 +335,9 @@ GeoState levenberg_marquardt(Model m, GeoState s, const Points& p, const std::ve
         c = ct;
         lambda = std::max(lambda / 3.0, 1e-12);
         improved = true;
-        if (rel < 1e-12 || delta.norm() < 1e-14) return s;
+        // Converged when the cost or the parameters (normalised coordinates, |A| ~ 1) stop
+        // moving: 1e-9 is far below any error that matters and saves an iteration per round.
+        if (rel < 1e-10 || delta.norm() < 1e-9) return s;
       } else {
         lambda *= 4.0;
       }
@@ -319,7 +383,11 @@ void scale_to_radius(SensorCalibration& cal, double& radius) {
   cal.A *= radius;
 }
 
-void finish_report(EllipsoidFitResult& r, const Points& x, const std::vector<char>& use) {
+// x[i] is input point index[i] of n_input; the input points in the final fit are flagged.
+void finish_report(EllipsoidFitResult& r, const Points& x, const std::vector<char>& use,
+                   const std::vector<std::size_t>& index, std::size_t n_input) {
+  r.used_mask.assign(n_input, false);
+  for (std::size_t i = 0; i < x.size(); ++i) r.used_mask[index[i]] = use[i] != 0;
   double s = 0.0, s2 = 0.0, b = 0.0, b2 = 0.0, e2 = 0.0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
@@ -445,12 +513,15 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
   r.field_radius = opts.field_radius;
   // Non-finite points are dropped and counted.
   Points x;
+  std::vector<std::size_t> index;  // input index of every finite point
   x.reserve(points.size());
-  for (const auto& v : points) {
-    if (v.allFinite())
-      x.push_back(v);
-    else
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (points[i].allFinite()) {
+      x.push_back(points[i]);
+      index.push_back(i);
+    } else {
       ++r.rejected;
+    }
   }
   if (x.size() < kMinPoints) {
     r.error = "too few points for an ellipsoid fit (" + std::to_string(x.size()) +
@@ -496,7 +567,7 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
     // Condition of the same data geometry under the full model, for the report.
     const Matrix3d A_n = r.cal.A * n.scale;
     r.condition = full_condition(n, A_n, (r.cal.b - n.centre) / n.scale, use);
-    finish_report(r, x, use);
+    finish_report(r, x, use, index, points.size());
     r.ok = r.cal.A.allFinite() && r.cal.b.allFinite();
     if (!r.ok) r.error = "Dorveaux iteration gave a non-finite result";
     return r;
@@ -518,7 +589,7 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
     scale_to_radius(r.cal, radius);
     r.field_radius = radius;
     r.condition = full_condition(n, A_n, b_n, use);
-    finish_report(r, x, use);
+    finish_report(r, x, use, index, points.size());
     r.ok = true;
     return r;
   }
@@ -554,7 +625,7 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
       if (round == opts.outlier_rounds) break;
       // Reject |e - median| > k * 1.4826 MAD over all points; stop when nothing changes.
       std::vector<double> e(n.p.size());
-      for (std::size_t i = 0; i < n.p.size(); ++i) e[i] = (s.A * (n.p[i] - s.b)).norm() - 1.0;
+      for (std::size_t i = 0; i < n.p.size(); ++i) e[i] = point_residual(s, n.p[i], 1.0);
       const double med = median(e);
       std::vector<double> dev(e.size());
       for (std::size_t i = 0; i < e.size(); ++i) dev[i] = std::abs(e[i] - med);
@@ -600,7 +671,7 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
       r.warning = why_full +
                   "; fitted offset and one common scale only: per-axis scale and cross-axis "
                   "terms could not be determined";
-    finish_report(r, x, use);
+    finish_report(r, x, use, index, points.size());
     r.ok = true;
     return r;
   }
@@ -625,7 +696,7 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
       r.warning = why_full +
                   "; fitted the offset only for the given field radius: scale and soft iron "
                   "could not be determined (A kept as identity)";
-      finish_report(r, x, use);
+      finish_report(r, x, use, index, points.size());
       r.ok = true;
       return r;
     }

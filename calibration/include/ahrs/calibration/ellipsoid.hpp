@@ -7,8 +7,12 @@
 //              y <- A_k y + B_k (exactly the course's CalibrateEllipsoidData3D).
 //   algebraic  Li and Griffiths 2004, "Least squares ellipsoid specific fitting": general
 //              quadric with the constraint 4J - I^2 = 1, a generalised eigenproblem.
-//   best       (default) algebraic start, then geometric Levenberg-Marquardt on the residual
-//              |A (x - b)| - r with A symmetric, with iterated robust outlier rejection.
+//   best       (default) algebraic start, then geometric Levenberg-Marquardt with A
+//              symmetric on the point's distance from the ellipsoid in the sensor's space
+//              (first order: (|A (x - b)| - r) / |A^T n|, n the unit normal in the calibrated
+//              space), with iterated robust outlier rejection. With isotropic sensor noise this is
+//              the maximum-likelihood fit; the plain |A (x - b)| - r is biased by O(sigma^2),
+//              which a hemisphere coverage amplifies to about 1 % shape error at 1 % noise.
 // Weak coverage (a small cap of the sphere) falls back to a constrained model (diagonal A, then
 // a sphere) with a warning naming what could not be determined; hopeless input (too few points,
 // non-finite values, points on a plane, a cap too small even for a sphere) gives ok = false and
@@ -50,8 +54,8 @@ struct EllipsoidFitOptions {
   double outlier_sigma = 4.0;
   // best: at most this many rejection rounds (each one a full refit).
   int outlier_rounds = 3;
-  // best: Levenberg-Marquardt stops after this many iterations or when the relative cost
-  // change is below 1e-12.
+  // best: Levenberg-Marquardt stops after this many iterations, when the relative cost
+  // change is below 1e-10 or when a step moves the parameters by less than 1e-9.
   int max_iterations = 50;
   // Coverage (fraction of 1/100-sphere cells hit) below which the full 9-parameter model is
   // not trusted and a constrained model is fitted with a warning; raising it falls back sooner.
@@ -78,6 +82,8 @@ struct EllipsoidFitResult {
   std::size_t used = 0;                                  // points in the final fit
   std::size_t rejected = 0;  // points rejected as outliers (best) or non-finite
   int iterations = 0;        // LM iterations (best) or Dorveaux iterations
+  // Per input point: true if it is in the final fit (false: non-finite or rejected outlier).
+  std::vector<bool> used_mask;
 };
 
 // Fits the ellipsoid. Never throws on bad data (ok = false and error instead); never crashes.
