@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <string>
 
 #include "ahrs/core/error.hpp"
@@ -55,7 +56,7 @@ GyroScaleResult gyro_turns(std::span<const Eigen::Vector3d> rate, const Eigen::V
     acc += w[k] * dt;
     angle[k] = acc;
   }
-  const double thr = opts.rest_threshold > 0.0 ? opts.rest_threshold : 0.03 * peak;
+  const double thr = opts.rest_threshold > 0.0 ? opts.rest_threshold : 0.15 * peak;
   const auto min_rest =
       static_cast<std::size_t>(std::max(1.0, std::round(opts.rest_s * opts.rate_hz)));
   // Rest runs and their plateau angle.
@@ -78,7 +79,28 @@ GyroScaleResult gyro_turns(std::span<const Eigen::Vector3d> rate, const Eigen::V
     }
     k = j;
   }
-  std::vector<GyroTurn> all;
+  // A small step between two plateaus is a correction or a pause within a turn (a hand that
+  // stops at -14 deg on its way back from -91 deg to the table), not a turn: drop the shorter of
+  // its two plateaus, which merges it into its neighbour, and repeat (smallest step first).
+  // Only dropping the small step would count the partial -91 -> -14 as a whole turn.
+  auto step = [&](std::size_t i) { return std::abs(rests[i].level - rests[i - 1].level); };
+  for (std::size_t guard = rests.size(); guard > 0 && rests.size() > 2; --guard) {
+    double biggest = 0.0, smallest = 0.0;
+    std::size_t at = 0;
+    for (std::size_t i = 1; i < rests.size(); ++i) {
+      biggest = std::max(biggest, step(i));
+      if (at == 0 || step(i) < smallest) {
+        smallest = step(i);
+        at = i;
+      }
+    }
+    if (!(smallest < opts.min_turn_fraction * biggest)) break;
+    const std::size_t len_before = rests[at - 1].end - rests[at - 1].begin;
+    const std::size_t len_after = rests[at].end - rests[at].begin;
+    rests.erase(rests.begin() + static_cast<std::ptrdiff_t>(len_after < len_before ? at : at - 1));
+  }
+  double biggest = 0.0;
+  for (std::size_t i = 1; i < rests.size(); ++i) biggest = std::max(biggest, step(i));
   for (std::size_t i = 1; i < rests.size(); ++i) {
     GyroTurn t;
     t.begin = rests[i - 1].end;
@@ -86,13 +108,9 @@ GyroScaleResult gyro_turns(std::span<const Eigen::Vector3d> rate, const Eigen::V
     t.angle = rests[i].level - rests[i - 1].level;
     for (std::size_t k = t.begin; k < t.end && k < saturated.size(); ++k)
       t.saturated = t.saturated || saturated[k];
-    all.push_back(t);
-  }
-  double biggest = 0.0;
-  for (const auto& t : all) biggest = std::max(biggest, std::abs(t.angle));
-  for (const auto& t : all)
-    if (std::abs(t.angle) >= opts.min_turn_fraction * biggest && biggest > 0.0)
+    if (biggest > 0.0 && std::abs(t.angle) >= opts.min_turn_fraction * biggest)
       r.turns.push_back(t);
+  }
   double s = 0.0, s2 = 0.0;
   for (const auto& t : r.turns) {
     if (t.saturated) continue;

@@ -4,7 +4,8 @@
 //   angle = sum_k (w_k - bias) dt,  dt = 1 / rate_hz   (the lab's MATLAB used 0.01 s for data
 //           logged every 20 ms, halving every angle)
 //   turns = differences between consecutive rest plateaus of the integrated angle about the
-//           turned axis; scale = measured angle / true angle per turn (A_ii = 1 / mean scale)
+//           turned axis, small steps (pauses, corrections) merged into the turn they belong to;
+//           scale = measured angle / true angle per turn (A_ii = 1 / mean scale)
 // Rates in any consistent unit (counts or rad/s); angles come out in that unit times seconds.
 #include <cstddef>
 #include <span>
@@ -33,11 +34,13 @@ struct GyroTurn {
 struct GyroScaleOptions {
   double rate_hz = 50.0;  // sample rate of the recording [Hz]
   // Rest when |w - bias| about the turned axis stays below this for rest_s; in the rate's
-  // unit. Raising it finds rests in a shakier hand and cuts the slow ends of turns.
-  double rest_threshold = 0.0;  // 0: 3 % of the largest |w - bias| on the axis
+  // unit. Raising it finds rests in a shakier hand and cuts the slow ends of turns. A hand
+  // holding the board at +-90 deg wobbles by 2..10 deg/s (the lab's files): with 3 % of the
+  // peak most holds were missed and turns merged.
+  double rest_threshold = 0.0;  // 0: 15 % of the largest |w - bias| on the axis
   double rest_s = 0.2;          // shortest rest between two turns [s]
-  // Turns whose angle is below this fraction of the largest turn are ignored (small
-  // corrections between the real turns).
+  // Steps between plateaus below this fraction of the largest are corrections or pauses
+  // within a turn: the shorter of the two plateaus is dropped, merging the step into a turn.
   double min_turn_fraction = 0.5;
   int axis = -1;  // turned axis 0..2; -1: the axis with the largest integrated |w - bias|
 };
