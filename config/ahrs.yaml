@@ -273,8 +273,17 @@ mpu9250:
         # hard iron added at the jump [uT] [range -1000.0 .. 1000.0]
         jump_hard_iron_uT: [0.0, 0.0, 0.0]
 
+    # host interface of the emulated chip (spi: I2C_IF_DIS, no bypass, the mag via the internal I2C master) (i2c | spi)
+    interface: "i2c"
+
     # emulated die temperature [degC] [range -40.0 .. 85.0]
     temperature_c: 30.0
+
+    # WHO_AM_I the emulated chip answers: 113 (0x71, MPU-9250), 115 (0x73, MPU-9255); other values emulate a wrong or absent chip (0: nothing answering) [range 0.0 .. 255.0]
+    who_am_i: 113
+
+    # gyro/accel self-test response relative to the factory codes: 1 healthy, below 0.5 the self-test fails (0: a dead sensor) [range 0.0 .. 2.0]
+    self_test_response_scale: 1.0
 
 # attitude filter
 fusion:

@@ -1,6 +1,7 @@
 // ahrs selftest: the MPU9250's factory self-test (gyro, accel: AN-MPU-9250A-03; AK8963:
-// datasheet 8.3.13) on the configured bus, or on the register-level emulator (--emulator).
-// The sensor must be still. Exit 1 when a criterion fails.
+// datasheet 8.3.13) on the configured bus, or on the register-level emulator (--emulator or
+// --bus emulator: the emulated chip is wired like the configured one, I2C or SPI). The sensor
+// must be still. Exit 1 with one line naming the failed criteria when one fails.
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -14,6 +15,24 @@
 
 namespace ahrs::app {
 namespace {
+
+// "gyro x, accel y, AK8963": the criteria that failed, for the one-line error.
+std::string failed_criteria(const drivers::mpu9250::SelfTestReport& r) {
+  std::string list;
+  auto add = [&list](const std::string& what) { list += (list.empty() ? "" : ", ") + what; };
+  auto axis_text = [](const char* sensor, int i, double ratio) {
+    char b[48];
+    std::snprintf(b, sizeof b, "%s %c (ratio %.2f)", sensor, "xyz"[i], ratio);
+    return std::string(b);
+  };
+  for (int i = 0; i < 3; ++i)
+    if (!r.gyro[i].pass) add(axis_text("gyro", i, r.gyro[i].ratio));
+  for (int i = 0; i < 3; ++i)
+    if (!r.accel[i].pass) add(axis_text("accel", i, r.accel[i].ratio));
+  if (!r.gyro_offset_pass) add("gyro offset");
+  if (r.mag_tested && !r.mag_pass) add("AK8963");
+  return list;
+}
 
 Json axes_json(const std::array<drivers::mpu9250::SelfTestAxis, 3>& axes) {
   Json j = Json::array();
@@ -34,7 +53,9 @@ void register_selftest(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "selftest", "MPU9250 factory self-test (gyro, accel, AK8963); keep the sensor still");
   cmd->add_option("--config", o->config, "configuration YAML (its mpu9250 section)");
-  cmd->add_option("--bus", o->bus, "i2c, spi or emulator (overrides mpu9250.bus)")
+  cmd->add_option("--bus", o->bus,
+                  "i2c, spi or emulator (overrides mpu9250.bus; emulator keeps the configured "
+                  "interface)")
       ->check(CLI::IsMember({"i2c", "spi", "emulator"}));
   cmd->add_option("--device", o->device, "/dev/i2c-N or /dev/spidevB.C (overrides mpu9250.device)");
   cmd->add_flag("--emulator", o->emulator, "run on the register-level emulator (no hardware)");
@@ -42,9 +63,12 @@ void register_selftest(CLI::App& app) {
   cmd->callback([o] {
     AppConfig cfg = load_app_config(o->config);
     drivers::Mpu9250Params p = cfg.mpu9250;
+    const std::string configured_bus = p.bus;
     if (!o->bus.empty()) p.bus = o->bus;
     if (!o->device.empty()) p.device = o->device;
     if (o->emulator) p.bus = "emulator";
+    // Trying a hardware config on the emulator: the emulated chip is on the same interface.
+    if (p.bus == "emulator" && configured_bus != "emulator") p.emulator.interface = configured_bus;
     if (p.bus == "emulator") p.emulator.sim.motion.kind = "static";  // self-test needs stillness
     auto bus = drivers::mpu9250::open_bus(p);
     drivers::mpu9250::Mpu9250Driver driver(*bus, p);
@@ -85,7 +109,7 @@ void register_selftest(CLI::App& app) {
     }
     if (!r.pass)
       throw Error("selftest: " + std::string(driver.info().chip) + " on " + bus->describe() +
-                  " failed its self-test (see the table above)");
+                  " failed its self-test: " + failed_criteria(r));
   });
 }
 

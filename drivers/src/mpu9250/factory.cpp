@@ -9,9 +9,11 @@ namespace mpu9250 {
 
 EmulatorOptions emulator_options(const Mpu9250Params& params) {
   EmulatorOptions o;
-  o.spi = false;
+  o.spi = params.emulator.interface == "spi";
   o.i2c_address = static_cast<std::uint8_t>(params.i2c_address);
   o.temperature_c = params.emulator.temperature_c;
+  o.who_am_i = static_cast<std::uint8_t>(params.emulator.who_am_i);
+  o.self_test_response_scale = params.emulator.self_test_response_scale;
   return o;
 }
 

@@ -15,13 +15,28 @@ namespace ahrs::drivers {
 // forever).
 struct Mpu9250EmulatorParams {
   SimParams sim;
-  double temperature_c = 30.0;  // die temperature reported by TEMP_OUT [degC]
+  std::string interface = "i2c";  // the host interface the emulated chip is wired to
+  double temperature_c = 30.0;    // die temperature reported by TEMP_OUT [degC]
+  int who_am_i = 0x71;            // 0x71 MPU-9250, 0x73 MPU-9255; anything else: a wrong chip
+  double self_test_response_scale = 1.0;  // 1 healthy, 0 a dead sensor
 
   template <class V>
   void visit(V& v) {
     v("sim", sim, "motion and sensor errors fed to the emulated chip (rate/duration ignored)");
+    v("interface", interface,
+      "host interface of the emulated chip (spi: I2C_IF_DIS, no bypass, the mag via the "
+      "internal I2C master)",
+      config::Choices{{"i2c", "spi"}});
     v("temperature_c", temperature_c, "emulated die temperature [degC]",
       config::Range{-40.0, 85.0});
+    v("who_am_i", who_am_i,
+      "WHO_AM_I the emulated chip answers: 113 (0x71, MPU-9250), 115 (0x73, MPU-9255); other "
+      "values emulate a wrong or absent chip (0: nothing answering)",
+      config::Range{0, 255});
+    v("self_test_response_scale", self_test_response_scale,
+      "gyro/accel self-test response relative to the factory codes: 1 healthy, below 0.5 the "
+      "self-test fails (0: a dead sensor)",
+      config::Range{0.0, 2.0});
   }
 };
 
