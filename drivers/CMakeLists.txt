@@ -1,4 +1,7 @@
-find_package(ZLIB REQUIRED)
+# CRC-32 of the binary log blocks: libdeflate (Debian libdeflate-dev) computes zlib's CRC-32 with
+# carry-less multiplication, several GB/s faster than zlib 1.2 (docs/pipeline.md).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 # Every src/*.cpp (and src/*/*.cpp) is part of the library.
 file(GLOB_RECURSE ahrs_drivers_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(ahrs_drivers ${ahrs_drivers_sources})
@@ -6,7 +9,7 @@ add_library(ahrs::drivers ALIAS ahrs_drivers)
 target_include_directories(ahrs_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ahrs_drivers
   PUBLIC ahrs::core fastrtps fastcdr
-  PRIVATE ZLIB::ZLIB  # crc32 of the binary log blocks
+  PRIVATE PkgConfig::LIBDEFLATE  # CRC-32 of the binary log blocks
   PRIVATE ahrs_warnings)
 
 # DDS: the shipped QoS profiles (config/dds/ahrs_qos.xml) are compiled in as the default, so the

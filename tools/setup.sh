@@ -9,7 +9,7 @@ packages=(
   g++ cmake ninja-build ccache pkg-config make git
   # libraries (DESIGN.md stack)
   libeigen3-dev libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
-  libfast-float-dev libatomic-queue-dev zlib1g-dev libreaderwriterqueue-dev
+  libfast-float-dev libatomic-queue-dev zlib1g-dev libdeflate-dev libreaderwriterqueue-dev
   libfastrtps-dev libfastcdr-dev fastddsgen
   libgtest-dev libgmock-dev libbenchmark-dev
   # cross-vendor DDS interop test, DDS-Security demo certificates

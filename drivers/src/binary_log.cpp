@@ -1,12 +1,17 @@
 #include "ahrs/drivers/binary_log.hpp"
 
+#include <fcntl.h>
+#include <libdeflate.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <bit>
 #include <cerrno>
+#include <cstddef>
 #include <cstring>
+#include <new>
 
 #include <spdlog/spdlog.h>
-#include <unistd.h>
-#include <zlib.h>
 
 #include "ahrs/core/error.hpp"
 
@@ -19,9 +24,25 @@ static_assert(sizeof(ImuSample) == kBinaryLogRecordBytes, "ImuSample layout chan
 constexpr char kBlockMagic[4] = {'B', 'L', 'K', '1'};
 constexpr std::uint32_t kMaxRecordsPerBlock = 1u << 16;
 
+// zlib's CRC-32 (the same values), computed by libdeflate: carry-less multiplication (PCLMUL /
+// VPCLMUL) where the CPU has it, several times faster than zlib 1.2's table-driven crc32.
 std::uint32_t crc32_of(const unsigned char* p, std::size_t n) {
-  return static_cast<std::uint32_t>(::crc32(0L, p, static_cast<uInt>(n)));
+  return libdeflate_crc32(0, p, n);
 }
+
+// Read chunk: large reads keep the system-call and copy overhead per sample negligible.
+constexpr std::size_t kChunkBytes = std::size_t{8} << 20;
+
+// The record layout (header comment) is ImuSample's own layout, field for field without padding,
+// so a record is encoded and decoded by copying its 128 bytes.
+static_assert(std::is_standard_layout_v<ImuSample> && std::is_trivially_copyable_v<ImuSample>);
+static_assert(alignof(ImuSample) <= __STDCPP_DEFAULT_NEW_ALIGNMENT__ &&
+              kBinaryLogHeaderBytes % 32 == 0 && kBinaryLogBlockHeaderBytes % 32 == 0 &&
+              kBinaryLogRecordBytes % 32 == 0);
+static_assert(offsetof(ImuSample, t_ns) == 0 && offsetof(ImuSample, gyro_rad_s) == 8 &&
+              offsetof(ImuSample, accel_m_s2) == 32 && offsetof(ImuSample, mag_uT) == 56 &&
+              offsetof(ImuSample, temperature_c) == 80 && offsetof(ImuSample, truth_q_wxyz) == 88 &&
+              offsetof(ImuSample, flags) == 120 && offsetof(ImuSample, seq) == 124);
 
 template <class T>
 void put(unsigned char*& p, const T& v) {
@@ -36,27 +57,8 @@ T get(const unsigned char*& p) {
   return v;
 }
 
-// Record layout (header comment): field by field, so the format does not depend on padding.
 void encode(const ImuSample& s, unsigned char* p) {
-  put(p, s.t_ns);
-  for (double x : s.gyro_rad_s) put(p, x);
-  for (double x : s.accel_m_s2) put(p, x);
-  for (double x : s.mag_uT) put(p, x);
-  put(p, s.temperature_c);
-  for (double x : s.truth_q_wxyz) put(p, x);
-  put(p, s.flags);
-  put(p, s.seq);
-}
-
-void decode(const unsigned char* p, ImuSample& s) {
-  s.t_ns = get<std::int64_t>(p);
-  for (double& x : s.gyro_rad_s) x = get<double>(p);
-  for (double& x : s.accel_m_s2) x = get<double>(p);
-  for (double& x : s.mag_uT) x = get<double>(p);
-  s.temperature_c = get<double>(p);
-  for (double& x : s.truth_q_wxyz) x = get<double>(p);
-  s.flags = get<std::uint32_t>(p);
-  s.seq = get<std::uint32_t>(p);
+  std::memcpy(p, &s, kBinaryLogRecordBytes);
 }
 
 }  // namespace
@@ -146,15 +148,18 @@ void BinaryLogWriter::sync() {
 // ---- reader ----
 
 BinaryLogReader::BinaryLogReader(const std::string& path) : path_(path) {
-  f_ = std::fopen(path.c_str(), "rb");
-  if (!f_) throw Error(path + ": cannot open (" + std::strerror(errno) + ")");
-  unsigned char h[kBinaryLogHeaderBytes];
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw Error(path + ": cannot open (" + std::strerror(errno) + ")");
   const auto fail = [&](const std::string& why) {
-    std::fclose(f_);
-    f_ = nullptr;
+    ::close(fd_);
+    fd_ = -1;
     throw Error(path + ": " + why);
   };
-  if (std::fread(h, 1, sizeof h, f_) != sizeof h) fail("binary log header is truncated");
+  ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
+  chunk_size_ = kChunkBytes;
+  chunk_ = std::make_unique<unsigned char[]>(chunk_size_);
+  if (fill(kBinaryLogHeaderBytes) < kBinaryLogHeaderBytes) fail("binary log header is truncated");
+  const unsigned char* h = chunk_.get();
   if (std::memcmp(h, kBinaryLogMagic, 8) != 0) fail("not a binary AHRS log (bad magic)");
   const unsigned char* p = h + 8;
   const auto version = get<std::uint32_t>(p);
@@ -170,12 +175,42 @@ BinaryLogReader::BinaryLogReader(const std::string& path) : path_(path) {
   if (header_bytes != kBinaryLogHeaderBytes || record_bytes != kBinaryLogRecordBytes ||
       per_block_ == 0 || per_block_ > kMaxRecordsPerBlock)
     fail("binary log header has unsupported sizes");
-  payload_.resize(std::size_t{per_block_} * kBinaryLogRecordBytes);
+  // A chunk always holds at least one whole block.
+  const std::size_t block_bytes =
+      kBinaryLogBlockHeaderBytes + std::size_t{per_block_} * kBinaryLogRecordBytes;
+  if (2 * block_bytes > chunk_size_) {
+    auto bigger = std::make_unique<unsigned char[]>(2 * block_bytes);
+    std::memcpy(bigger.get(), chunk_.get(), chunk_end_);
+    chunk_ = std::move(bigger);
+    chunk_size_ = 2 * block_bytes;
+  }
+  chunk_pos_ = kBinaryLogHeaderBytes;
   offset_ = kBinaryLogHeaderBytes;
 }
 
 BinaryLogReader::~BinaryLogReader() {
-  if (f_) std::fclose(f_);
+  if (fd_ >= 0) ::close(fd_);
+}
+
+// Makes `want` bytes available at chunk_pos_ if the file has them; returns how many are.
+std::size_t BinaryLogReader::fill(std::size_t want) {
+  if (chunk_end_ - chunk_pos_ >= want || eof_) return chunk_end_ - chunk_pos_;
+  // Keep the unread rest at the start of the chunk, then read as much as fits.
+  const std::size_t rest = chunk_end_ - chunk_pos_;
+  if (chunk_pos_ > 0) std::memmove(chunk_.get(), chunk_.get() + chunk_pos_, rest);
+  chunk_pos_ = 0;
+  chunk_end_ = rest;
+  while (chunk_end_ < want && !eof_) {
+    const ssize_t got = ::read(fd_, chunk_.get() + chunk_end_, chunk_size_ - chunk_end_);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      throw Error(path_ + ": read failed at byte " + std::to_string(offset_ + chunk_end_) + " (" +
+                  std::strerror(errno) + ")");
+    }
+    if (got == 0) eof_ = true;
+    chunk_end_ += static_cast<std::size_t>(got);
+  }
+  return chunk_end_;
 }
 
 void BinaryLogReader::set_tail(BinaryTail tail, const std::string& why) {
@@ -188,16 +223,16 @@ void BinaryLogReader::set_tail(BinaryTail tail, const std::string& why) {
 }
 
 bool BinaryLogReader::load_block() {
-  unsigned char h[kBinaryLogBlockHeaderBytes];
-  const std::size_t got = std::fread(h, 1, sizeof h, f_);
+  const std::size_t got = fill(kBinaryLogBlockHeaderBytes);
   if (got == 0) {
     done_ = true;  // clean end of file
     return false;
   }
-  if (got != sizeof h) {
+  if (got < kBinaryLogBlockHeaderBytes) {
     set_tail(BinaryTail::kTruncated, "truncated block header");
     return false;
   }
+  const unsigned char* h = chunk_.get() + chunk_pos_;
   const unsigned char* p = h;
   std::uint32_t header_crc;
   std::memcpy(&header_crc, h + kBinaryLogBlockHeaderBytes - 4, 4);
@@ -216,17 +251,23 @@ bool BinaryLogReader::load_block() {
     return false;
   }
   const std::size_t n = std::size_t{count} * kBinaryLogRecordBytes;
-  if (std::fread(payload_.data(), 1, n, f_) != n) {
+  if (fill(kBinaryLogBlockHeaderBytes + n) < kBinaryLogBlockHeaderBytes + n) {
     bad_records_ += count;
     set_tail(BinaryTail::kTruncated, "truncated block (" + std::to_string(count) + " records)");
     return false;
   }
-  if (payload_crc != crc32_of(payload_.data(), n)) {
+  const unsigned char* payload = chunk_.get() + chunk_pos_ + kBinaryLogBlockHeaderBytes;
+  if (payload_crc != crc32_of(payload, n)) {
     bad_records_ += count;
     set_tail(BinaryTail::kCorrupt,
              "payload CRC mismatch (" + std::to_string(count) + " records dropped)");
     return false;
   }
+  // Decoding is viewing: the record layout is ImuSample's (see the asserts above), the payload
+  // starts at a multiple of 32 bytes from the chunk's start, and the chunk is an array of
+  // unsigned char, which implicitly creates the ImuSample objects read through this pointer.
+  records_ = std::launder(reinterpret_cast<const ImuSample*>(payload));
+  chunk_pos_ += kBinaryLogBlockHeaderBytes + n;
   offset_ += kBinaryLogBlockHeaderBytes + n;
   ++block_index_;
   count_ = count;
@@ -238,9 +279,34 @@ bool BinaryLogReader::next(ImuSample& out) {
   if (index_ == count_) {
     if (done_ || !load_block()) return false;
   }
-  decode(payload_.data() + std::size_t{index_++} * kBinaryLogRecordBytes, out);
+  out = records_[index_++];
   ++position_;
   return true;
+}
+
+std::span<const ImuSample> BinaryLogReader::next_block() {
+  if (index_ == count_) {
+    if (done_ || !load_block()) return {};
+  }
+  const std::span<const ImuSample> rest(records_ + index_, count_ - index_);
+  position_ += rest.size();
+  index_ = count_;
+  return rest;
+}
+
+std::size_t BinaryLogReader::next_batch(std::span<ImuSample> out) {
+  std::size_t n = 0;
+  while (n < out.size()) {
+    if (index_ == count_) {
+      if (done_ || !load_block()) break;
+    }
+    const std::size_t k = std::min<std::size_t>(out.size() - n, count_ - index_);
+    std::copy_n(records_ + index_, k, out.data() + n);
+    index_ += static_cast<std::uint32_t>(k);
+    position_ += k;
+    n += k;
+  }
+  return n;
 }
 
 }  // namespace ahrs::drivers

@@ -259,6 +259,13 @@ class CsvLogReader final : public LogReader {
     return true;
   }
 
+  // A batch of next(), called directly (no virtual call per sample).
+  std::size_t next_batch(std::span<ImuSample> out) override {
+    std::size_t n = 0;
+    while (n < out.size() && CsvLogReader::next(out[n])) ++n;
+    return n;
+  }
+
   std::uint64_t position() const override { return position_; }
   std::uint64_t bad_records() const override { return bad_; }
   const std::string& path() const override { return path_; }
@@ -313,19 +320,67 @@ class CsvLogReader final : public LogReader {
     return false;
   }
 
-  bool parse_line(std::string_view line, ImuSample& out) {
-    std::array<std::string_view, kMaxColumns> f;
-    const std::size_t n = split(line, f.data(), cols_.size());
-    if (n != cols_.size()) {
-      return bad("expected " + std::to_string(cols_.size()) + " fields, got " +
-                 (n > cols_.size() ? "more" : std::to_string(n)));
+  // One pass over a well-formed line: every field a plain number (no spaces, no '+') or empty,
+  // exactly one per column. Anything else returns false and the general path below parses the
+  // line (same values for every line both accept; it names the field that is wrong).
+  bool parse_fields_fast(std::string_view line, std::array<double, 18>& v, std::int64_t& t_ns,
+                         bool& have_t_ns) const {
+    const char* p = line.data();
+    const char* const end = p + line.size();
+    const std::size_t n = cols_.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Col c = cols_[i];
+      if (c == Col::kSkip) {
+        const void* comma = std::memchr(p, ',', static_cast<std::size_t>(end - p));
+        p = comma ? static_cast<const char*>(comma) : end;
+      } else if (p == end || *p == ',') {
+        if (c == Col::kTNs) return false;  // empty time: let the general path report it
+        v[static_cast<int>(c)] = kNaN;
+      } else if (c == Col::kTNs) {
+        const auto r = std::from_chars(p, end, t_ns);
+        if (r.ec != std::errc()) return false;
+        p = r.ptr;
+        have_t_ns = true;
+      } else {
+        const auto r = fast_float::from_chars(p, end, v[static_cast<int>(c)]);
+        if (r.ec != std::errc()) return false;
+        p = r.ptr;
+      }
+      // The field must end here: a comma before the next one, the end of the line after the last.
+      if (i + 1 < n) {
+        if (p == end || *p != ',') return false;
+        ++p;
+      } else if (p != end) {
+        return false;
+      }
     }
+    return true;
+  }
+
+  bool parse_line(std::string_view line, ImuSample& out) {
     out = ImuSample{};
     out.flags = base_flags_;
     std::array<double, 18> v;
     v.fill(kNaN);
     std::int64_t t_ns = 0;
     bool have_t_ns = false;
+    if (!parse_fields_fast(line, v, t_ns, have_t_ns) && !parse_fields(line, v, t_ns, have_t_ns))
+      return false;
+    return finish_sample(v, t_ns, have_t_ns, out);
+  }
+
+  // The general path: split, trim, and name the first bad field.
+  bool parse_fields(std::string_view line, std::array<double, 18>& v, std::int64_t& t_ns,
+                    bool& have_t_ns) {
+    v.fill(kNaN);
+    t_ns = 0;
+    have_t_ns = false;
+    std::array<std::string_view, kMaxColumns> f;
+    const std::size_t n = split(line, f.data(), cols_.size());
+    if (n != cols_.size()) {
+      return bad("expected " + std::to_string(cols_.size()) + " fields, got " +
+                 (n > cols_.size() ? "more" : std::to_string(n)));
+    }
     for (std::size_t i = 0; i < n; ++i) {
       const Col c = cols_[i];
       if (c == Col::kSkip) continue;
@@ -339,6 +394,11 @@ class CsvLogReader final : public LogReader {
         return bad("column " + std::to_string(i + 1) + ": not a number '" +
                    std::string(trim(f[i])) + "'");
     }
+    return true;
+  }
+
+  bool finish_sample(const std::array<double, 18>& v, std::int64_t t_ns, bool have_t_ns,
+                     ImuSample& out) {
     auto at = [&](Col c) { return v[static_cast<int>(c)]; };
     if (have_t_ns) {
       out.t_ns = t_ns;
@@ -420,7 +480,7 @@ class CsvLogReader final : public LogReader {
   TimeNs last_t_ns_ = 0;
 };
 
-// Appends the shortest round-trip text of v.
+// Appends the shortest round-trip text of v (std::to_chars: no locale, no allocation).
 void append_double(std::vector<char>& buf, double v) {
   char tmp[32];
   if (!std::isfinite(v)) {
@@ -436,6 +496,20 @@ void append_int(std::vector<char>& buf, std::int64_t v) {
   char tmp[24];
   auto [p, ec] = std::to_chars(tmp, tmp + sizeof(tmp), v);
   buf.insert(buf.end(), tmp, p);
+}
+
+// The same texts written at `p` (room for 32 characters); returns the end.
+char* put_double(char* p, double v) {
+  if (!std::isfinite(v)) {
+    const char* s = std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+    const std::size_t n = std::strlen(s);
+    std::memcpy(p, s, n);
+    return p + n;
+  }
+  return std::to_chars(p, p + 32, v).ptr;
+}
+char* put_int(char* p, std::int64_t v) {
+  return std::to_chars(p, p + 24, v).ptr;
 }
 
 std::FILE* open_for_write(const std::string& path) {
@@ -517,41 +591,52 @@ void CsvLogWriter::flush() {
 }
 
 EstimateCsvWriter::EstimateCsvWriter(const std::string& path, bool extended)
-    : f_(open_for_write(path)), path_(path), extended_(extended) {
+    : f_(open_for_write(path)), path_(path), extended_(extended), buf_(kBufferBytes) {
   std::fputs(extended_ ? "t,w,x,y,z,bias_x,bias_y,bias_z,uncertainty_rad,flags\n" : "t,w,x,y,z\n",
              f_);
 }
 
 EstimateCsvWriter::~EstimateCsvWriter() {
-  std::fflush(f_);
+  try {
+    flush();
+  } catch (const Error&) {
+    // A destructor cannot report it; flush() before destruction to see write errors.
+  }
   std::fclose(f_);
 }
 
 void EstimateCsvWriter::write(const AttitudeRecord& r) {
-  std::vector<char> line;  // small; the writer is not on a real-time thread
-  line.reserve(256);
-  append_double(line, seconds_from_ns(r.t_ns));
+  // A line is at most 10 fields of 32 characters: flush first when that might not fit.
+  if (used_ + 10 * 33 + 1 > buf_.size()) write_out();
+  char* const start = buf_.data() + used_;
+  char* p = put_double(start, seconds_from_ns(r.t_ns));
   for (double x : r.q_wxyz) {
-    line.push_back(',');
-    append_double(line, x);
+    *p++ = ',';
+    p = put_double(p, x);
   }
   if (extended_) {
     for (double x : r.gyro_bias_rad_s) {
-      line.push_back(',');
-      append_double(line, x);
+      *p++ = ',';
+      p = put_double(p, x);
     }
-    line.push_back(',');
-    append_double(line, r.uncertainty_rad);
-    line.push_back(',');
-    append_int(line, r.flags);
+    *p++ = ',';
+    p = put_double(p, r.uncertainty_rad);
+    *p++ = ',';
+    p = put_int(p, r.flags);
   }
-  line.push_back('\n');
-  if (std::fwrite(line.data(), 1, line.size(), f_) != line.size())
+  *p++ = '\n';
+  used_ += static_cast<std::size_t>(p - start);
+}
+
+void EstimateCsvWriter::write_out() {
+  if (used_ && std::fwrite(buf_.data(), 1, used_, f_) != used_)
     throw Error(path_ + ": write failed (" + std::strerror(errno) + ")");
+  used_ = 0;
 }
 
 void EstimateCsvWriter::flush() {
-  std::fflush(f_);
+  write_out();
+  if (std::fflush(f_) != 0) throw Error(path_ + ": write failed (" + std::strerror(errno) + ")");
 }
 
 NumericTable read_numeric_csv(const std::string& path) {

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,12 @@ class BinaryLogReader final : public LogReader {
 
   // Next sample of an intact block; false at the end of the good data (see tail_status()).
   bool next(ImuSample& out) override;
+  // The same samples as next(), copied a block at a time.
+  std::size_t next_batch(std::span<ImuSample> out) override;
+  // The rest of the current block, or the next intact block: a view valid until the next call
+  // of any reading function; empty at the end of the good data. The fastest way through a log
+  // (no per-sample call or copy).
+  std::span<const ImuSample> next_block();
   std::uint64_t position() const override { return position_; }        // record number, 1-based
   std::uint64_t bad_records() const override { return bad_records_; }  // records in a bad tail
   const std::string& path() const override { return path_; }
@@ -87,12 +94,19 @@ class BinaryLogReader final : public LogReader {
 
  private:
   bool load_block();
+  std::size_t fill(std::size_t want);
   void set_tail(BinaryTail tail, const std::string& why);
 
-  std::FILE* f_ = nullptr;
+  int fd_ = -1;
   std::string path_;
   std::uint32_t per_block_ = 0;
-  std::vector<unsigned char> payload_;
+  // The file is read in large chunks (several MB, read(2) straight into this buffer); blocks
+  // are checked and used in place (the chunk's first byte is always at a file offset that is a
+  // multiple of 32, so the records are aligned ImuSample objects).
+  std::unique_ptr<unsigned char[]> chunk_;
+  std::size_t chunk_size_ = 0, chunk_pos_ = 0, chunk_end_ = 0;
+  bool eof_ = false;
+  const ImuSample* records_ = nullptr;  // the current block, inside chunk_
   std::uint32_t count_ = 0, index_ = 0;
   std::uint64_t block_index_ = 0, position_ = 0, bad_records_ = 0, offset_ = 0;
   BinaryTail tail_ = BinaryTail::kClean;

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -75,20 +76,26 @@ class CsvLogWriter {
   std::vector<char> buf_;
 };
 
-// Writes `t,w,x,y,z` (seconds, quaternion body -> earth) per estimate.
+// Writes `t,w,x,y,z` (seconds, quaternion body -> earth) per estimate, shortest round-trip
+// decimals (std::to_chars) into a 1 MB buffer that goes to the file when full and at flush().
 class EstimateCsvWriter {
  public:
   explicit EstimateCsvWriter(const std::string& path, bool extended = false);
-  ~EstimateCsvWriter();
+  ~EstimateCsvWriter();  // flushes (errors are lost: call flush() to see them)
   EstimateCsvWriter(const EstimateCsvWriter&) = delete;
   EstimateCsvWriter& operator=(const EstimateCsvWriter&) = delete;
-  void write(const AttitudeRecord& r);
+  void write(const AttitudeRecord& r);  // throws Error when a full buffer cannot be written
   void flush();
 
  private:
+  static constexpr std::size_t kBufferBytes = std::size_t{1} << 20;
+  void write_out();
+
   std::FILE* f_ = nullptr;
   std::string path_;
   bool extended_;
+  std::vector<char> buf_;
+  std::size_t used_ = 0;
 };
 
 // A whole numeric CSV (optional header row) as rows of doubles; for the batch tools.
