@@ -106,7 +106,10 @@ void AhrsFilter::set_mag_coefficients(double dt_s) {
   c_.mag_current = current;
   c_.k_mag = gain_from_tau(p_.tau_mag_s, dt_s);
   c_.k_mag_ref = gain_from_tau(p_.mag_ref_tau_s, dt_s);
-  c_.bias_v_mag_dps2 = sq(0.1) * dt_s / p_.bias_forgetting_time_s;
+  const double n = std::max(1.0, std::round(p_.heading_update_period_s / dt_s));
+  c_.heading_n = static_cast<int>(std::min(n, 1e9));
+  c_.k_mag_period = gain_from_tau(p_.tau_mag_s, n * dt_s);
+  c_.bias_v_mag_dps2 = sq(0.1) * n * dt_s / p_.bias_forgetting_time_s;
   const double p_mag = sq(p_.bias_sigma_mag_dps);
   c_.bias_mag_w = p_mag > 0.0 ? sq(p_mag) / c_.bias_v_mag_dps2 + p_mag : -1.0;
 }
@@ -132,13 +135,13 @@ void AhrsFilter::update(const ImuSample& s) {
 
   const bool mag = usable_mag(s, p_.use_mag);
   if (mag || inclination_corrected) {
-    const Quat q6 = q_earth6_from_body();
+    const Matrix3d r6 = q_earth6_from_body().toRotationMatrix();
     if (inclination_corrected && (p_.motion_bias_estimation || p_.rest_bias_estimation))
-      update_bias(q6, dt_s);
+      update_bias(r6, dt_s);
     if (mag) {
       const double dt_mag_s = admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
       if (needs_update(c_.mag_current.dt_s, dt_mag_s)) set_mag_coefficients(dt_mag_s);
-      update_mag(q6, eig(s.mag_uT), dt_mag_s);
+      update_mag(r6, eig(s.mag_uT), dt_mag_s);
       s_.flags |= af::kMagUsed;
     }
   }
@@ -217,13 +220,12 @@ bool AhrsFilter::update_accel(const Vector3d& acc_body_m_s2, double dt_s) {
   return true;
 }
 
-void AhrsFilter::update_bias(const Quat& q_earth6_from_body, double dt_s) {
+void AhrsFilter::update_bias(const Matrix3d& r_now, double dt_s) {
   // Gyro bias: Kalman filter on b with measurement y = H b + v, once per bias period on the
   // period's averages (R and the correction angles are summed on every sample).
   //   rest:   y = LP(gyro), H = I
   //   motion: y = correction rate (x, y) of the inclination step, H = LP(R(q_earth6_from_body))
   //           with the low-pass of R b subtracted (VQF eq. 27-29)
-  const Matrix3d r_now = q_earth6_from_body.toRotationMatrix();
   for (int i = 0; i < 9; ++i) s_.bias_r_dt_sum[i] += r_now.data()[i] * dt_s;
   s_.bias_period_s += dt_s;
   if (++s_.bias_period_samples < c_.bias_n) return;
@@ -273,9 +275,10 @@ void AhrsFilter::update_bias(const Quat& q_earth6_from_body, double dt_s) {
   s_.bias_sigma_max_rad_s = std::sqrt(p.diagonal().maxCoeff()) * kDegToRad;
 }
 
-void AhrsFilter::update_mag(const Quat& q_earth6_from_body, const Vector3d& mag_body_uT,
-                            double dt_s) {
-  const Vector3d mag_earth6 = q_earth6_from_body * mag_body_uT;
+void AhrsFilter::update_mag(const Matrix3d& r_earth6_from_body, const Vector3d& mag_body_uT,
+                            double dt_mag_s) {
+  const double dt_s = dt_mag_s;
+  const Vector3d mag_earth6 = r_earth6_from_body * mag_body_uT;
   // Not the earth field at all: no heading information, no reference learning.
   const double mag_norm_uT = mag_earth6.norm();
   if (mag_norm_uT < p_.mag_earth_min_uT || mag_norm_uT > p_.mag_earth_max_uT) {
@@ -332,9 +335,7 @@ void AhrsFilter::update_mag(const Quat& q_earth6_from_body, const Vector3d& mag_
     }
   }
 
-  // Heading disagreement: the horizontal field should point north (+y in ENU).
-  const double err = wrap_pi(std::atan2(mag_earth6.x(), mag_earth6.y()) - s_.delta_rad);
-  s_.last_mag_error_rad = err;
+  // This sample's gain: 0 while a disturbance is rejected, reduced after the longest rejection.
   double k = c_.k_mag;
   if (p_.mag_disturbance_rejection) {
     if (s_.mag_disturbed) {
@@ -354,18 +355,42 @@ void AhrsFilter::update_mag(const Quat& q_earth6_from_body, const Vector3d& mag_
     s_.k_mag_init = s_.k_mag_init / (s_.k_mag_init + 1.0);
     if (s_.k_mag_init * p_.tau_mag_s < dt_s) s_.k_mag_init = 0.0;
   }
+  s_.heading_full_gain = s_.heading_full_gain && k == c_.k_mag && !s_.rest && !s_.mag_disturbed &&
+                         s_.mag_reject_s == 0.0 && s_.k_mag_init == 0.0;
+
+  // Over the heading period: sum of k * horizontal field, and the combined gain 1 - prod(1 - k)
+  // (k applied sample by sample to a constant heading error gives exactly that).
+  s_.heading_k_field_sum_uT[0] += k * mag_earth6.x();
+  s_.heading_k_field_sum_uT[1] += k * mag_earth6.y();
+  s_.heading_keep *= 1.0 - k;
+  s_.heading_period_s += dt_s;
+  if (++s_.heading_period_samples < c_.heading_n) return;
+  const double k_step = 1.0 - s_.heading_keep;
+  const double hx = s_.heading_k_field_sum_uT[0], hy = s_.heading_k_field_sum_uT[1];
+  const double period_s = s_.heading_period_s;
+  const bool full_gain = s_.heading_full_gain;
+  s_.heading_k_field_sum_uT = {0.0, 0.0};
+  s_.heading_keep = 1.0;
+  s_.heading_period_s = 0.0;
+  s_.heading_period_samples = 0;
+  s_.heading_full_gain = true;
+  if (!(k_step > 0.0) || (hx == 0.0 && hy == 0.0)) return;
+
+  // Heading disagreement: the horizontal field should point north (+y in ENU).
+  const double err = wrap_pi(std::atan2(hx, hy) - s_.delta_rad);
+  s_.last_mag_error_rad = err;
   // delta <- delta + k * err (first-order filter about earth up)
-  s_.delta_rad = wrap_pi(s_.delta_rad + k * err);
+  s_.delta_rad = wrap_pi(s_.delta_rad + k_step * err);
+  s_.sigma_heading_rad += k_step * (1.0 * kDegToRad - s_.sigma_heading_rad);
 
   // 9D vertical bias: the heading correction rate c = k err / dt cancels the heading drift of
   // the 6D attitude, c ~ -LP((R (b_true - b)))_up, with LP the first-order response of the
   // heading loop; so y = LP(R b)_up - c measures LP(R)_up b_true (as VQF eq. 27 for inclination).
   if (c_.bias_mag_w > 0.0) {
-    const Matrix3d r = q_earth6_from_body.toRotationMatrix();
     Eigen::Map<Vector3d> bias(s_.bias_rad_s.data());
-    const Vector3d r_up = r.row(2).transpose();
+    const Vector3d r_up = r_earth6_from_body.row(2).transpose();
     const double rb_up = r_up.dot(bias);
-    const double kl = c_.k_mag;
+    const double kl = c_.k_mag_period;
     Eigen::Map<Vector3d> r_lp(s_.mag_r_lp.data());
     if (!s_.mag_lp_started) {
       r_lp = r_up;
@@ -375,11 +400,10 @@ void AhrsFilter::update_mag(const Quat& q_earth6_from_body, const Vector3d& mag_
       r_lp += kl * (r_up - r_lp);
       s_.mag_rb_lp += kl * (rb_up - s_.mag_rb_lp);
     }
-    const bool usable = !s_.rest && !s_.mag_disturbed && s_.mag_reject_s == 0.0 &&
-                        s_.k_mag_init == 0.0 && k == c_.k_mag;
-    if (usable) {
+    if (full_gain) {
       const double clip = p_.bias_clip_dps * kDegToRad;
-      const double e = std::clamp(s_.mag_rb_lp - k * err / dt_s - r_lp.dot(bias), -clip, clip);
+      const double e =
+          std::clamp(s_.mag_rb_lp - k_step * err / period_s - r_lp.dot(bias), -clip, clip);
       Eigen::Map<Matrix3d> p(s_.bias_p_dps2.data());
       const Vector3d pht = p * r_lp;
       const Vector3d kg = pht / (r_lp.dot(pht) + c_.bias_mag_w);
@@ -389,7 +413,6 @@ void AhrsFilter::update_mag(const Quat& q_earth6_from_body, const Vector3d& mag_
       s_.bias_sigma_max_rad_s = std::sqrt(p.diagonal().maxCoeff()) * kDegToRad;
     }
   }
-  if (k > 0.0) s_.sigma_heading_rad += k * (1.0 * kDegToRad - s_.sigma_heading_rad);
 }
 
 AttitudeRecord AhrsFilter::estimate() const {

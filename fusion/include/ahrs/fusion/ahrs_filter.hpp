@@ -7,7 +7,9 @@
 //   q_incl:  accel rotated by q_gyro into the near-inertial frame, low-passed there (2nd-order
 //            Butterworth, tau_acc_s), then q_incl rotates that filtered "up" onto earth up
 //   delta:   heading offset about earth up only, first-order towards the mag heading (tau_mag_s)
-//            so the magnetometer never tilts roll/pitch
+//            so the magnetometer never tilts roll/pitch; the field is constant in the
+//            near-inertial earth6 frame, so the heading step averages it there (weighted by each
+//            sample's gain) over heading_update_period_s and runs once per period
 //   b:       gyro bias, a 3-state Kalman filter fed by rest detection (low-passed gyro at rest)
 //            and, in motion, by the inclination correction rate (gated, clipped); in 9D also by
 //            the heading correction rate while the field is undisturbed (vertical bias). The bias
@@ -88,6 +90,13 @@ struct AhrsParams {
   // heading. Widening it lets more disturbed fields through; 0 and a huge max disable the test.
   double mag_earth_min_uT = 20.0;
   double mag_earth_max_uT = 70.0;
+  // Period of the heading step [s]. Disturbance detection and each sample's gain stay per
+  // sample; the horizontal field in the near-inertial earth6 frame (where the earth field is
+  // constant) is averaged with those gains over the period, then delta takes one step with the
+  // combined gain. Raising it costs less per sample and delays the heading correction by half
+  // of it; 0 steps on every mag sample (a mag slower than this always does). 10 ms is the
+  // AK8963's fastest rate: only a faster magnetometer (e.g. resampled logs) is grouped.
+  double heading_update_period_s = 0.01;
 
   // Gaps: a step longer than this is not integrated (the attitude is held) [s].
   double max_dt_s = 1.0;
@@ -177,6 +186,10 @@ struct AhrsParams {
     v("mag_earth_max_uT", mag_earth_max_uT,
       "strongest field accepted as the earth field [uT]; raising it lets more disturbances in",
       config::Range{0.0, 1e6});
+    v("heading_update_period_s", heading_update_period_s,
+      "period of the heading step, gain-weighted field averaged over it [s]; raising it costs "
+      "less, 0 = every mag sample",
+      config::Range{0.0, 1.0});
     v("max_dt_s", max_dt_s, "longest time step integrated; longer gaps hold the attitude [s]",
       config::Range{1e-4, 1e4});
   }
@@ -208,6 +221,13 @@ class AhrsFilter final : public AttitudeFilter {
     double gyro_ms_rad2_s2 = 0.0;  // mean square rate, low-passed with tau_acc_s
     bool rest = false;
 
+    // Over the current heading period: sum of gain * horizontal field (earth6), product of
+    // (1 - gain), time, samples, and whether every sample had the full undisturbed gain.
+    std::array<double, 2> heading_k_field_sum_uT{};
+    double heading_keep = 1.0;
+    double heading_period_s = 0.0;
+    int heading_period_samples = 0;
+    bool heading_full_gain = true;
     detail::LowPass2<2> mag_norm_dip_lp;
     double mag_ref_norm_uT = 0.0, mag_ref_dip_rad = 0.0;
     double mag_candidate_norm_uT = -1.0, mag_candidate_dip_rad = 0.0, mag_candidate_s = 0.0;
@@ -250,8 +270,9 @@ class AhrsFilter final : public AttitudeFilter {
   void update_gyro(const Eigen::Vector3d& gyro_body_rad_s, double dt_s);
   // Returns false when there was no inclination correction (no usable filtered accel).
   bool update_accel(const Eigen::Vector3d& acc_body_m_s2, double dt_s);
-  void update_bias(const Quat& q_earth6_from_body, double dt_s);
-  void update_mag(const Quat& q_earth6_from_body, const Eigen::Vector3d& mag_body_uT, double dt_s);
+  void update_bias(const Eigen::Matrix3d& r_earth6_from_body, double dt_s);
+  void update_mag(const Eigen::Matrix3d& r_earth6_from_body, const Eigen::Vector3d& mag_body_uT,
+                  double dt_s);
   void set_coefficients(double dt_s);
   void set_mag_coefficients(double dt_s);
 
@@ -265,7 +286,11 @@ class AhrsFilter final : public AttitudeFilter {
     detail::Butter2 bias_lp;
     double bias_v_dps2 = 0.0;  // bias variance growth per bias period
     double bias_motion_w = 0.0, bias_vertical_w = 0.0, bias_rest_w = 0.0;
+    // Per mag sample (period mag_current.dt_s), except: the heading step every heading_n mag
+    // samples, k_mag_period and bias_*_mag for its period.
     detail::Butter2 mag_current;
+    int heading_n = 1;
+    double k_mag_period = 0.0;
     double k_mag = 0.0, k_mag_ref = 0.0, bias_mag_w = 0.0, bias_v_mag_dps2 = 0.0;
   };
 
