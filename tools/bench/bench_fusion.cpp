@@ -1,7 +1,8 @@
 // Cost of one filter update (9D unless named 6D), every filter in the same run so that the
 // figures compare as ratios: BM_Mahony9D is the classic-Mahony baseline.
-//   bench_fusion --benchmark_min_time=0.5
-// Samples come from the simulated IMU (moving, mag on every sample) prepared before timing.
+//   bench_fusion --benchmark_repetitions=7 --benchmark_report_aggregates_only=true
+// Samples come from the simulated IMU (moving, 285.7 Hz, mag on every sample unless named
+// SlowMag: 50 Hz) prepared before timing.
 #include <benchmark/benchmark.h>
 
 #include <vector>
@@ -13,25 +14,28 @@
 
 namespace {
 
-const std::vector<ahrs::ImuSample>& samples() {
-  static const std::vector<ahrs::ImuSample> all = [] {
-    ahrs::drivers::SimParams p;
-    p.rate_hz = 285.714285714;
-    p.duration_s = 60.0;
-    p.motion.rest_start_s = 2.0;
-    p.mag.rate_hz = p.rate_hz;
-    ahrs::drivers::SimImu sim(p);
-    std::vector<ahrs::ImuSample> out;
-    ahrs::ImuSample s;
-    while (sim.next(s)) out.push_back(s);
-    return out;
-  }();
-  return all;
+std::vector<ahrs::ImuSample> simulate(double mag_rate_hz) {
+  ahrs::drivers::SimParams p;
+  p.rate_hz = 285.714285714;
+  p.duration_s = 60.0;
+  p.motion.rest_start_s = 2.0;
+  p.mag.rate_hz = mag_rate_hz > 0.0 ? mag_rate_hz : p.rate_hz;
+  ahrs::drivers::SimImu sim(p);
+  std::vector<ahrs::ImuSample> out;
+  ahrs::ImuSample s;
+  while (sim.next(s)) out.push_back(s);
+  return out;
+}
+
+const std::vector<ahrs::ImuSample>& samples(bool slow_mag) {
+  static const std::vector<ahrs::ImuSample> every = simulate(0.0);
+  static const std::vector<ahrs::ImuSample> slow = simulate(50.0);
+  return slow_mag ? slow : every;
 }
 
 template <class Filter, class Params>
-void run(benchmark::State& state, Params params) {
-  const auto& data = samples();
+void run(benchmark::State& state, Params params, bool slow_mag = false) {
+  const auto& data = samples(slow_mag);
   Filter filter(params);
   std::size_t i = 0;
   ahrs::TimeNs t_offset = 0;
@@ -58,6 +62,9 @@ void BM_Ahrs6D(benchmark::State& state) {
   p.use_mag = false;
   run<ahrs::fusion::AhrsFilter>(state, p);
 }
+void BM_Ahrs9DSlowMag(benchmark::State& state) {
+  run<ahrs::fusion::AhrsFilter>(state, ahrs::fusion::AhrsParams{}, true);
+}
 void BM_Mahony9D(benchmark::State& state) {
   run<ahrs::fusion::MahonyFilter>(state, ahrs::fusion::MahonyParams{});
 }
@@ -68,6 +75,7 @@ void BM_Complementary9D(benchmark::State& state) {
 BENCHMARK(BM_Mahony9D);
 BENCHMARK(BM_Ahrs9D);
 BENCHMARK(BM_Ahrs6D);
+BENCHMARK(BM_Ahrs9DSlowMag);
 BENCHMARK(BM_Complementary9D);
 
 }  // namespace
