@@ -469,28 +469,40 @@ void register_ellipsoid(CLI::App* parent) {
     fo.outlier_sigma = o->outlier_sigma;
     const auto r = calibration::fit_ellipsoid(p.points, fo);
     if (!r.ok) throw Error(o->file + ": " + r.error);
-    // The same points through the other methods, for the comparison line of the report.
-    Json compare = Json::object();
-    std::string cmp = fmt::format("  norm spread (std/mean): before {:.3f} %",
-                                  100.0 * rel_spread(p.points, SensorCalibration{}));
-    compare["before"] = rel_spread(p.points, SensorCalibration{});
+    // The same points through the other methods, for the comparison lines of the report: over
+    // the points `best` keeps (its outliers, e.g. magnetic disturbances, excluded for every
+    // method alike) and over all points.
+    calibration::EllipsoidFitOptions fb = fo;
+    fb.method = calibration::EllipsoidMethod::kBest;
+    const auto rb = fo.method == fb.method ? r : calibration::fit_ellipsoid(p.points, fb);
+    std::vector<Vector3d> kept;
+    for (std::size_t i = 0; i < p.points.size(); ++i)
+      if (!rb.ok || rb.used_mask[i]) kept.push_back(p.points[i]);
+    Json compare = Json::object(), compare_all = Json::object();
+    std::string cmp = fmt::format("  norm spread (std/mean) over the {} points best keeps:",
+                                  kept.size()),
+                cmp_all = fmt::format("  norm spread over all {} points:", p.points.size());
+    auto add = [&](const std::string& name, const SensorCalibration& c) {
+      compare[name] = rel_spread(kept, c);
+      compare_all[name] = rel_spread(p.points, c);
+      cmp += fmt::format(" {} {:.3f} %", name, 100.0 * compare[name].get<double>());
+      cmp_all += fmt::format(" {} {:.3f} %", name, 100.0 * compare_all[name].get<double>());
+    };
+    add("before", SensorCalibration{});
     try {
       calibration::MinMaxOptions mo;
       mo.field_radius = p.radius;
-      const auto mm = calibration::fit_minmax(p.points, mo);
-      compare["minmax"] = rel_spread(p.points, mm.cal);
-      cmp += fmt::format(", minmax {:.3f} %", 100.0 * compare["minmax"].get<double>());
+      add("minmax", calibration::fit_minmax(p.points, mo).cal);
     } catch (const Error&) {
     }
     for (auto m : {calibration::EllipsoidMethod::kDorveaux,
                    calibration::EllipsoidMethod::kAlgebraic, calibration::EllipsoidMethod::kBest}) {
       calibration::EllipsoidFitOptions f2 = fo;
       f2.method = m;
-      const auto r2 = m == fo.method ? r : calibration::fit_ellipsoid(p.points, f2);
-      if (!r2.ok) continue;
-      const char* name = calibration::ellipsoid_method_name(m);
-      compare[name] = rel_spread(p.points, r2.cal);
-      cmp += fmt::format(", {} {:.3f} %", name, 100.0 * compare[name].get<double>());
+      const auto r2 = m == fo.method   ? r
+                      : m == fb.method ? rb
+                                       : calibration::fit_ellipsoid(p.points, f2);
+      if (r2.ok) add(calibration::ellipsoid_method_name(m), r2.cal);
     }
     const char* unit = sensor_unit(d.sensor);
     spdlog::info(
@@ -505,6 +517,7 @@ void register_ellipsoid(CLI::App* parent) {
     spdlog::info("  residual RMS {:.4f} {}, sphere coverage {:.0f} %, condition {:.3g}",
                  r.residual_rms, unit, 100.0 * r.coverage, r.condition);
     spdlog::info("{}", cmp);
+    spdlog::info("{}", cmp_all);
     spdlog::info("  b = ({:+.6f}, {:+.6f}, {:+.6f}) {}, A =\n{}", r.cal.b[0], r.cal.b[1],
                  r.cal.b[2], unit, fmt_mat(r.cal.A));
     if (!r.warning.empty()) spdlog::warn("{}: {}", o->file, r.warning);
@@ -539,7 +552,8 @@ void register_ellipsoid(CLI::App* parent) {
                       {"condition", r.condition},
                       {"iterations", r.iterations},
                       {"warning", r.warning},
-                      {"norm_spread", compare}});
+                      {"norm_spread", compare},
+                      {"norm_spread_all", compare_all}});
   });
 }
 

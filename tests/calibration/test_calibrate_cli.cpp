@@ -2,9 +2,12 @@
 // `ahrs replay`, plots, and the errors on bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
+#include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
 #include "ahrs/calibration/calibration_file.hpp"
@@ -47,18 +50,41 @@ TEST(CalibrateCli, SimTumbleThenEllipsoidRecoversTheTruth) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
-// Known failing at the end of the first session (see the issue note): disabled so the
-// rest of the suite gates CI; re-enable when fixed.
-TEST(CalibrateCli, DISABLED_AlignFindsTheSimulatedMisalignment) {
+// Rotation part U of A = U P (polar decomposition).
+Eigen::Matrix3d polar_rotation(const Eigen::Matrix3d& A) {
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  return svd.matrixU() * svd.matrixV().transpose();
+}
+
+double angle_deg(const Eigen::Matrix3d& R) {
+  return std::acos(std::clamp((R.trace() - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+// The simulated accelerometer has cross-axis terms whose antisymmetric part rotates its axes
+// against the body by 0.41 deg (seed 1); a tumble cannot see that rotation (any rotation of a
+// sphere is a sphere), so the symmetric accel fit defines the accel axes without it, and the
+// misalignment the data determine is the one between the mag axes and those: with the truth's
+// polar factors accel A = U_a P_a and mag A = U_m P_m (U_m = R_mag_from_accel^T, 3 deg), it is
+// U_a^T U_m, 2.65 deg here. The first version of this test expected the full 3 deg; align
+// recovers U_a^T U_m to 0.01 deg (and 3.00 deg when given the true accel calibration).
+TEST(CalibrateCli, AlignFindsTheSimulatedMisalignment) {
   TempDir dir;
-  const std::string raw = dir.file("tumble.csv");
-  ASSERT_EQ(
-      run_ahrs({"sim", "tumble", "-o", raw, "--misalignment", "3", "--noise", "0.002"}).exit_code,
-      0);
+  const std::string raw = dir.file("tumble.csv"), truth = dir.file("truth.yaml");
+  ASSERT_EQ(run_ahrs({"sim", "tumble", "-o", raw, "--truth", truth, "--misalignment", "3",
+                      "--noise", "0.002"})
+                .exit_code,
+            0);
   const auto r = run_ahrs({"calibrate", "align", raw, "--columns", "ax,ay,az,mx,my,mz", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
-  EXPECT_NEAR(j["angle_deg"].get<double>(), 3.0, 0.3);
+  const auto t = calibration::load_calibration(truth);
+  const Eigen::Matrix3d expected = polar_rotation(t.accel.A).transpose() * polar_rotation(t.mag.A);
+  EXPECT_NEAR(angle_deg(polar_rotation(t.mag.A)), 3.0, 1e-3);  // the simulated misalignment
+  Eigen::Matrix3d R;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) R(a, b) = j["R"][a][b].get<double>();
+  EXPECT_LT(angle_deg(R.transpose() * expected), 0.05);
+  EXPECT_NEAR(j["angle_deg"].get<double>(), angle_deg(expected), 0.05);
   EXPECT_LT(j["spread_after_deg"].get<double>(), 0.5 * j["spread_before_deg"].get<double>());
 }
 

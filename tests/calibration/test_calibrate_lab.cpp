@@ -83,34 +83,45 @@ TEST(CalibrateLab, GyroBiasIsTheMeanOfTheStaticFile) {
   EXPECT_EQ(j["samples"].get<std::size_t>(), rows.size());
 }
 
-// Independent estimate of the turn amplitude: integrate at 50 Hz, take the rest samples, and
-// split their angles into the +A, 0 and -A plateaus; A = (mean(+) - mean(-)) / 2.
+// Independent estimate of the turn amplitude: integrate at 50 Hz (dt = 0.02 s, not the lab's
+// 0.01 s), take the samples held still (the whole +-5-sample window below 10 % of the peak
+// rate: a hand holding the board at +-90 deg still wobbles by 2..10 deg/s, so the first
+// version's fixed 150 counts = 1.1 deg/s found no hold on y and gave 0/0 = NaN), split their
+// angles into the +A and -A holds (beyond half the peak angle) and take A = (mean(+) -
+// mean(-)) / 2. Returns A in counts * s, i.e. A / 90 is the LSB/(deg/s) the file implies.
 double plateau_amplitude_counts_s(const std::string& file, int axis,
                                   const std::array<double, 3>& bias) {
   const auto rows = counts(file);
   std::vector<double> w, angle;
-  double acc = 0.0, peak = 0.0;
+  double acc = 0.0, peak = 0.0, peak_rate = 0.0;
   for (const auto& r : rows) {
     w.push_back(r[static_cast<std::size_t>(axis)] - bias[static_cast<std::size_t>(axis)]);
     acc += w.back() * 0.02;
     angle.push_back(acc);
     peak = std::max(peak, std::abs(acc));
+    peak_rate = std::max(peak_rate, std::abs(w.back()));
   }
   double hi = 0.0, lo = 0.0;
   int nh = 0, nl = 0;
   for (std::size_t i = 5; i + 5 < w.size(); ++i) {
     bool rest = true;
-    for (std::size_t j = i - 5; j <= i + 5; ++j) rest = rest && std::abs(w[j]) < 150.0;
+    for (std::size_t j = i - 5; j <= i + 5; ++j) rest = rest && std::abs(w[j]) < 0.1 * peak_rate;
     if (!rest) continue;
     if (angle[i] > peak / 2) hi += angle[i], ++nh;
     if (angle[i] < -peak / 2) lo += angle[i], ++nl;
   }
+  EXPECT_GT(nh, 10) << file;
+  EXPECT_GT(nl, 10) << file;
   return (hi / nh - lo / nl) / 2.0;
 }
 
-// Known failing at the end of the first session (see the issue note): disabled so the
-// rest of the suite gates CI; re-enable when fixed.
-TEST(CalibrateLab, DISABLED_GyroScaleAtTheTrue50HzRate) {
+// What the lab's part6 files imply at the true 50 Hz: y 131.4 LSB/(deg/s) over 8 turns
+// (repetitions within 1.2 %), x 132.7 over 10 unsaturated turns (1.0 %; 2 turns flagged
+// saturated), both the datasheet's 131 within its 3 % tolerance. z implies 149: its 4 turns
+// measure 98..106 deg, 4.2 % apart: the yaw turns on the table had no reference (x and y turn
+// the board upright against gravity), so the operator turned about 102 deg, not 90; the
+// repetition spread, four times that of x and y, is what says so.
+TEST(CalibrateLab, GyroScaleAtTheTrue50HzRate) {
   const auto still = counts(lab("part6_rawgyro.csv"));
   std::array<double, 3> bias{};
   for (const auto& r : still)
@@ -119,23 +130,33 @@ TEST(CalibrateLab, DISABLED_GyroScaleAtTheTrue50HzRate) {
                            "50", "--angle", "90", lab("part6_gyroX90.csv"),
                            lab("part6_gyroY90.csv"), lab("part6_gyroZ90.csv"), "--json"});
   ASSERT_TRUE(j.contains("axes"));
-  for (auto [name, file, axis] :
-       {std::tuple{"y", "part6_gyroY90.csv", 1}, std::tuple{"z", "part6_gyroZ90.csv", 2}}) {
+  for (auto [name, file, axis, turns] :
+       {std::tuple{"x", "part6_gyroX90.csv", 0, 10}, std::tuple{"y", "part6_gyroY90.csv", 1, 8},
+        std::tuple{"z", "part6_gyroZ90.csv", 2, 4}}) {
     const double expected = plateau_amplitude_counts_s(lab(file), axis, bias) / 90.0;
-    const double got = j["axes"][name]["lsb_per_dps"].get<double>();
-    EXPECT_NEAR(got, expected, 0.02 * expected) << name;
-    EXPECT_GT(got, 120.0) << name;  // near the datasheet's 131, not the lab's 400..1000
-    EXPECT_LT(got, 145.0) << name;
-    EXPECT_GE(j["axes"][name]["used_turns"].get<int>(), 4) << name;
+    const auto& a = j["axes"][name];
+    const double got = a["lsb_per_dps"].get<double>();
+    EXPECT_NEAR(got, expected, 0.01 * expected) << name;
+    EXPECT_EQ(a["used_turns"].get<int>(), turns) << name;
+    const double spread = a["lsb_per_dps_std"].get<double>() / got;
+    if (axis < 2) {
+      EXPECT_NEAR(got, 131.0, 0.03 * 131.0) << name;  // the datasheet's 131 +- 3 %
+      EXPECT_LT(spread, 0.015) << name;
+    } else {
+      EXPECT_NEAR(got, 149.0, 1.0) << name;  // 90 deg assumed, about 102 deg turned
+      EXPECT_GT(spread, 0.03) << name;
+    }
   }
   // x saturates at +-250 deg/s in some turns: those are flagged and not used.
-  const auto& x = j["axes"]["x"];
   int saturated = 0;
-  for (const auto& t : x["turns"]) saturated += t["saturated"].get<bool>();
-  EXPECT_GE(saturated, 1);
-  EXPECT_NEAR(x["lsb_per_dps"].get<double>(), 131.0, 0.1 * 131.0);
+  for (const auto& t : j["axes"]["x"]["turns"]) saturated += t["saturated"].get<bool>();
+  EXPECT_EQ(saturated, 2);
 }
 
+// The report's comparison is over the points best keeps (its outliers excluded for every
+// method alike). Over all points, outliers included, dorveaux ties best on the magnetometer
+// (5.8219 % both): the calibrated-space spread is what an unweighted fit minimises, while best
+// minimises distances in the sensor's space (the maximum-likelihood fit, unbiased).
 TEST(CalibrateLab, TumbleBestHasTheSmallestNormSpread) {
   for (const char* sensor : {"mag", "accel"}) {
     const std::string file =
@@ -147,6 +168,9 @@ TEST(CalibrateLab, TumbleBestHasTheSmallestNormSpread) {
     EXPECT_LT(s["best"].get<double>(), s["dorveaux"].get<double>()) << sensor;
     EXPECT_LT(s["best"].get<double>(), s["minmax"].get<double>()) << sensor;
     EXPECT_LT(s["best"].get<double>(), s["before"].get<double>()) << sensor;
+    const auto& all = j["norm_spread_all"];
+    EXPECT_LT(all["best"].get<double>(), all["minmax"].get<double>()) << sensor;
+    EXPECT_LT(all["best"].get<double>(), 1.001 * all["dorveaux"].get<double>()) << sensor;
     EXPECT_NE(r.err.find("minmax"), std::string::npos);
     EXPECT_NE(r.err.find("dorveaux"), std::string::npos);
     if (std::string(sensor) == "accel") {

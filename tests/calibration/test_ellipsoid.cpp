@@ -43,32 +43,110 @@ TEST(Ellipsoid, BestMeetsTheFloorsWithFullCoverage) {
   }
 }
 
-TEST(Ellipsoid, HemisphereBestBeatsTheLabMethodByFar) {
-  const auto d = lab_floor_data(1, 90.0);
-  EllipsoidFitOptions o;
-  const auto r = fit_ellipsoid(d.mag_uT(), o);
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_EQ(r.model, "full");
-  EXPECT_NEAR(r.coverage, 0.5, 0.08);
-  // Shape on the covered attitudes (noise-free points of the true ellipsoid there).
-  double s = 0.0, s2 = 0.0;
+// The Cramer-Rao bound of the 9-parameter model (A symmetric, b) for the tumble's attitudes,
+// derived here from the model x = A^-1 r u + b + noise (noise sigma per axis, u the unit field
+// direction in the body): only the noise along the ellipsoid's normal n informs, so
+// F = sum J_i^T J_i / sigma^2 with J_i = n_i^T dx/dtheta. Propagated to the two errors of
+// ellipsoid_error (to first order over the same 2000 whole-sphere directions): the expected
+// squared shape error tr(G F^-1), G = Cov_j(L_j) / r^2 with L_j = d|A (x_j - b)| / dtheta, and
+// the expected squared offset error tr(F^-1_bb) / r^2.
+struct Bound {
+  double shape2 = 0.0, offset2 = 0.0;
+};
+Bound cramer_rao(const TumbleData& d, double sigma) {
+  using Vec9 = Eigen::Matrix<double, 9, 1>;
+  const Matrix3d S = d.truth.mag_soft_iron, A = S.inverse();
+  const double r = d.truth.field_uT;
+  auto sym = [](const Vector3d& a, const Vector3d& c) {  // a^T E_k c, E_k basis of symmetric A
+    Eigen::Matrix<double, 6, 1> t;
+    t << a[0] * c[0], a[0] * c[1] + a[1] * c[0], a[0] * c[2] + a[2] * c[0], a[1] * c[1],
+        a[1] * c[2] + a[2] * c[1], a[2] * c[2];
+    return t;
+  };
+  Eigen::Matrix<double, 9, 9> F = Eigen::Matrix<double, 9, 9>::Zero();
   for (const auto& q : d.q_earth_from_body) {
-    const Vector3d x =
-        d.truth.mag_soft_iron * (q.toRotationMatrix().transpose() * d.truth.field_earth_uT) +
-        d.truth.mag_offset_uT;
-    const double v = r.cal.apply(x).norm();
-    s += v;
-    s2 += v * v;
+    const Vector3d ru = q.toRotationMatrix().transpose() * d.truth.field_earth_uT;  // r u
+    const Vector3d n = (A * ru).normalized();  // normal of the ellipsoid at x = S r u + h
+    Vec9 J;
+    J << -sym(S * n, ru), n;  // dx/dA_k = -S E_k (r u), dx/db = I
+    F += J * J.transpose() / (sigma * sigma);
   }
-  const double n = static_cast<double>(d.q_earth_from_body.size());
-  const double covered_shape = std::sqrt(s2 / n - (s / n) * (s / n)) / (s / n);
-  EXPECT_LE(covered_shape, 0.002);
-  // Over the whole sphere (extrapolated half included) and the offset: what 1 % noise allows.
-  const auto best = fit_error(d, EllipsoidMethod::kBest);
-  EXPECT_LE(best.shape, 0.012);
-  EXPECT_LE(best.offset, 0.015);
-  const auto lab = fit_error(d, EllipsoidMethod::kDorveaux);
-  EXPECT_GT(lab.shape, 0.10);  // the lab's iterated method is above 10 % there
+  const Eigen::Matrix<double, 9, 9> C = F.inverse();
+  std::vector<Vec9> L;
+  Vec9 mean = Vec9::Zero();
+  for (const auto& u : fibonacci_sphere(2000)) {
+    Vec9 l;
+    l << sym(u, r * S * u), -(A * u);  // |A' (x - b')| ~ r + u^T dA S r u - u^T A db
+    L.push_back(l);
+    mean += l / 2000.0;
+  }
+  Eigen::Matrix<double, 9, 9> G = Eigen::Matrix<double, 9, 9>::Zero();
+  for (const auto& l : L) G += (l - mean) * (l - mean).transpose() / (2000.0 * r * r);
+  return {(G * C).trace(), C.bottomRightCorner<3, 3>().trace() / (r * r)};
+}
+
+// The hemisphere floors (shape <= 0.2 %, offset <= 0.3 % of the field, whole sphere,
+// 1 % noise per axis, 3000 points) lie at about the 75th..85th percentile of what any unbiased
+// fit can reach (the bound above: RMS about 0.18 % and 0.28 %), so they hold as the RMS over
+// seeds, not for every seed. `best` is efficient: its RMS error is at the bound.
+TEST(Ellipsoid, HemisphereBestReachesTheCramerRaoBoundAndTheFloorsOnAverage) {
+  double shape2 = 0.0, offset2 = 0.0, bound_shape2 = 0.0, bound_offset2 = 0.0;
+  const int seeds = 10;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const auto d = lab_floor_data(static_cast<std::uint64_t>(seed), 90.0);
+    const auto r = fit_ellipsoid(d.mag_uT());
+    ASSERT_TRUE(r.ok) << r.error;
+    EXPECT_EQ(r.model, "full");
+    EXPECT_GE(r.coverage, 0.45);  // half the cells, plus those the cap's edge cuts
+    EXPECT_LE(r.coverage, 0.65);
+    const auto e =
+        ellipsoid_error(r.cal, d.truth.mag_soft_iron, d.truth.mag_offset_uT, d.truth.field_uT);
+    const Bound b = cramer_rao(d, 0.01 * d.truth.field_uT);
+    shape2 += e.shape * e.shape / seeds;
+    offset2 += e.offset * e.offset / seeds;
+    bound_shape2 += b.shape2 / seeds;
+    bound_offset2 += b.offset2 / seeds;
+    // Every seed within about 2.5 bound standard deviations.
+    EXPECT_LE(e.shape, 2.5 * std::sqrt(b.shape2)) << "seed " << seed;
+    EXPECT_LE(e.offset, 2.5 * std::sqrt(b.offset2)) << "seed " << seed;
+    // On the covered attitudes (noise-free points of the true ellipsoid there).
+    double s = 0.0, s2 = 0.0;
+    for (const auto& q : d.q_earth_from_body) {
+      const Vector3d x =
+          d.truth.mag_soft_iron * (q.toRotationMatrix().transpose() * d.truth.field_earth_uT) +
+          d.truth.mag_offset_uT;
+      const double v = r.cal.apply(x).norm();
+      s += v;
+      s2 += v * v;
+    }
+    const double n = static_cast<double>(d.q_earth_from_body.size());
+    EXPECT_LE(std::sqrt(s2 / n - (s / n) * (s / n)) / (s / n), 0.001) << "seed " << seed;
+  }
+  EXPECT_LE(std::sqrt(shape2), 0.002);
+  EXPECT_LE(std::sqrt(offset2), 0.003);
+  EXPECT_LE(std::sqrt(shape2), 1.2 * std::sqrt(bound_shape2));
+  EXPECT_LE(std::sqrt(offset2), 1.2 * std::sqrt(bound_offset2));
+  // The bound itself: where the floors sit.
+  EXPECT_GT(std::sqrt(bound_shape2), 0.0015);
+  EXPECT_GT(std::sqrt(bound_offset2), 0.0022);
+}
+
+TEST(Ellipsoid, HemisphereLabMethodIsAboveTenPercent) {
+  const auto lab = fit_error(lab_floor_data(1, 90.0), EllipsoidMethod::kDorveaux);
+  EXPECT_GT(lab.shape, 0.10);
+}
+
+// The plain residual |A (x - b)| - r weights each point by its calibrated-space gain, which
+// biases the fit by O(sigma^2): with 30 000 points (noise averaged away) it still left about
+// 0.7 % shape and 1.1 % offset error on a hemisphere; the normalised residual leaves none.
+TEST(Ellipsoid, HemisphereFitIsUnbiased) {
+  TumbleSimParams p;
+  p.cap_deg = 90.0;
+  p.points = 30000;
+  const auto d = simulate_tumble(p);
+  const auto e = fit_error(d, EllipsoidMethod::kBest);
+  EXPECT_LE(e.shape, 0.001);
+  EXPECT_LE(e.offset, 0.0015);
 }
 
 TEST(Ellipsoid, ExactDataGiveExactCalibrationForBestAndAlgebraic) {
@@ -76,8 +154,7 @@ TEST(Ellipsoid, ExactDataGiveExactCalibrationForBestAndAlgebraic) {
   p.noise_fraction = 0.0;
   p.quantise = false;
   const auto d = simulate_tumble(p);
-  // (algebraic is left out: on exact data its eigenvalue is 0, not positive; known gap)
-  for (auto m : {EllipsoidMethod::kBest}) {
+  for (auto m : {EllipsoidMethod::kBest, EllipsoidMethod::kAlgebraic}) {
     EllipsoidFitOptions o;
     o.method = m;
     o.field_radius = p.field_uT;
