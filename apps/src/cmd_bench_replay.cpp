@@ -2,10 +2,13 @@
 // estimate) through the pipeline's max-speed path, next to only reading the same file in the
 // same run. ahrs bench live: the threaded pipeline from the simulated IMU at its live pace,
 // reporting drops, queue high-water marks and the sample-to-estimate latency.
+#include <time.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -60,8 +63,20 @@ class BinaryEstimateSink final : public OutputSink {
 
 struct ReplayBench {
   std::uint64_t samples = 0;
-  double read_s = 0.0, end_to_end_s = 0.0;
+  double read_s = 0.0, end_to_end_s = 0.0, filter_s = 0.0;
+  // CPU time (user + system) of the same runs: what the work costs when other processes share
+  // the cores (wall time then also counts the time this process waited for a core).
+  double read_cpu_s = 0.0, end_to_end_cpu_s = 0.0, filter_cpu_s = 0.0;
 };
+
+double cpu_now_s(clockid_t clock) {
+  timespec ts{};
+  clock_gettime(clock, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Batches as the pipeline's inline path reads them.
+constexpr std::size_t kBenchBatch = 256;
 
 void register_bench_replay(CLI::App& app) {
   CLI::App* bench = app.get_subcommand("bench");
@@ -93,23 +108,51 @@ void register_bench_replay(CLI::App& app) {
     const auto cal = load_calibration_or_identity(cfg.calibration.file);
     const std::string out = o->out.empty() ? o->log + ".bench-estimates.tmp" : o->out;
     ReplayBench best;
-    best.read_s = best.end_to_end_s = 1e300;
+    best.read_s = best.end_to_end_s = best.filter_s = 1e300;
+    best.read_cpu_s = best.end_to_end_cpu_s = best.filter_cpu_s = 1e300;
     for (int k = 0; k < o->repeat; ++k) {
-      // Only reading.
+      // Only reading, the way the pipeline's inline path reads (batches of samples).
       {
         auto log = drivers::open_log(o->log);
-        ImuSample s;
+        std::vector<ImuSample> batch(kBenchBatch);
         std::uint64_t n = 0;
         double checksum = 0.0;
+        const double c0 = cpu_now_s(CLOCK_PROCESS_CPUTIME_ID);
         const TimeNs t0 = monotonic_now_ns();
-        while (log->next(s)) {
-          ++n;
-          checksum += s.gyro_rad_s[0];
+        while (const std::size_t k = log->next_batch(batch)) {
+          n += k;
+          for (std::size_t i = 0; i < k; ++i) checksum += batch[i].gyro_rad_s[0];
         }
         const double dt = seconds_from_ns(monotonic_now_ns() - t0);
         best.read_s = std::min(best.read_s, dt);
+        best.read_cpu_s = std::min(best.read_cpu_s, cpu_now_s(CLOCK_PROCESS_CPUTIME_ID) - c0);
         best.samples = n;
         if (checksum == 12345.678) spdlog::debug("checksum");  // keep the loop honest
+      }
+      // Only calibrating and filtering (estimate included): the same file read in batches of
+      // 4096, the clock running only while the batch goes through calibration and the filter.
+      {
+        auto log = drivers::open_log(o->log);
+        auto filter = fusion::make_filter(cfg.fusion);
+        std::vector<ImuSample> batch(4096);
+        double checksum = 0.0;
+        TimeNs busy_ns = 0;
+        double busy_cpu_s = 0.0;
+        while (const std::size_t k = log->next_batch(batch)) {
+          const double c0 = cpu_now_s(CLOCK_THREAD_CPUTIME_ID);
+          const TimeNs t0 = monotonic_now_ns();
+          for (std::size_t i = 0; i < k; ++i) {
+            ImuSample& s = batch[i];
+            cal.apply(s);
+            filter->update(s);
+            checksum += filter->estimate().q_wxyz[0];
+          }
+          busy_ns += monotonic_now_ns() - t0;
+          busy_cpu_s += cpu_now_s(CLOCK_THREAD_CPUTIME_ID) - c0;
+        }
+        best.filter_s = std::min(best.filter_s, seconds_from_ns(busy_ns));
+        best.filter_cpu_s = std::min(best.filter_cpu_s, busy_cpu_s);
+        if (checksum == 12345.678) spdlog::debug("checksum");
       }
       // End to end, through the pipeline's inline (max speed) path.
       {
@@ -120,10 +163,13 @@ void register_bench_replay(CLI::App& app) {
         po.speed = 0.0;
         po.measure_latency = false;
         Pipeline pipeline(*log, cal, *filter, {&sink}, nullptr, cfg.pipeline, po);
+        const double c0 = cpu_now_s(CLOCK_PROCESS_CPUTIME_ID);
         const TimeNs t0 = monotonic_now_ns();
         const PipelineStats st = pipeline.run();
         const double dt = seconds_from_ns(monotonic_now_ns() - t0);
         best.end_to_end_s = std::min(best.end_to_end_s, dt);
+        best.end_to_end_cpu_s =
+            std::min(best.end_to_end_cpu_s, cpu_now_s(CLOCK_PROCESS_CPUTIME_ID) - c0);
         if (st.samples_out != best.samples || sink.count() != best.samples)
           throw Error(o->log + ": end-to-end run saw " + std::to_string(st.samples_out) +
                       " samples, reading alone " + std::to_string(best.samples));
@@ -132,21 +178,37 @@ void register_bench_replay(CLI::App& app) {
     if (o->out.empty()) std::filesystem::remove(out);
     const double n = static_cast<double>(best.samples);
     const double read_rate = n / best.read_s, e2e_rate = n / best.end_to_end_s;
+    const double filter_rate = n / best.filter_s;
+    const auto ns = [n](double s) { return 1e9 * s / n; };
     spdlog::info(
-        "{}: {} samples; read only {:.3f} s ({:.2f} M samples/s); end to end {:.3f} s ({:.2f} M "
-        "samples/s); read share {:.0f} %",
-        o->log, best.samples, best.read_s, read_rate * 1e-6, best.end_to_end_s, e2e_rate * 1e-6,
-        100.0 * best.read_s / best.end_to_end_s);
+        "{}: {} samples; read only {:.3f} s ({:.2f} M samples/s); calibrate+filter only {:.3f} s "
+        "({:.2f} M samples/s); end to end {:.3f} s ({:.2f} M samples/s); read share {:.0f} %, "
+        "filter share {:.0f} %",
+        o->log, best.samples, best.read_s, read_rate * 1e-6, best.filter_s, filter_rate * 1e-6,
+        best.end_to_end_s, e2e_rate * 1e-6, 100.0 * best.read_s / best.end_to_end_s,
+        100.0 * best.filter_s / best.end_to_end_s);
+    spdlog::info(
+        "per sample, wall (CPU): read only {:.0f} ns ({:.0f}); calibrate+filter only {:.0f} ns "
+        "({:.0f}); end to end {:.0f} ns ({:.0f}) = {:.2f} M samples/s of CPU time",
+        ns(best.read_s), ns(best.read_cpu_s), ns(best.filter_s), ns(best.filter_cpu_s),
+        ns(best.end_to_end_s), ns(best.end_to_end_cpu_s), n / best.end_to_end_cpu_s * 1e-6);
     if (o->json)
       print_json(Json{{"log", o->log},
                       {"format", drivers::is_binary_log(o->log) ? "binary" : "csv"},
                       {"filter", cfg.fusion.filter},
                       {"samples", best.samples},
                       {"read_only_s", best.read_s},
+                      {"read_only_cpu_s", best.read_cpu_s},
                       {"read_only_samples_per_s", read_rate},
+                      {"filter_only_s", best.filter_s},
+                      {"filter_only_cpu_s", best.filter_cpu_s},
+                      {"filter_only_samples_per_s", filter_rate},
                       {"end_to_end_s", best.end_to_end_s},
+                      {"end_to_end_cpu_s", best.end_to_end_cpu_s},
                       {"end_to_end_samples_per_s", e2e_rate},
-                      {"read_share", best.read_s / best.end_to_end_s}});
+                      {"end_to_end_samples_per_cpu_s", n / best.end_to_end_cpu_s},
+                      {"read_share", best.read_s / best.end_to_end_s},
+                      {"filter_share", best.filter_s / best.end_to_end_s}});
   });
 
   auto* live = bench->add_subcommand(

@@ -38,6 +38,12 @@ struct MagItem {
   Vec3 mag_uT{};
 };
 
+// A counter written by one thread only and read by others: a relaxed load and store, not a
+// read-modify-write (no locked instruction per sample).
+inline void bump(std::atomic<std::uint64_t>& c) noexcept {
+  c.store(c.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+}
+
 // Marks a stage finished however its body ends (normally or by an exception).
 struct DoneGuard {
   std::atomic<bool>& done;
@@ -202,6 +208,10 @@ struct Pipeline::Impl {
   // -- driver stage: next sample, duration limit, pacing. false: the source has ended.
   bool drive(InputItem& item) {
     if (!source.next(item.raw)) return false;
+    return admit(item);
+  }
+  // The part of drive() after the source: first-sample time, duration limit, pacing, count.
+  bool admit(InputItem& item) {
     if (!have_first) {
       have_first = true;
       t_first_ns = item.raw.t_ns;
@@ -215,7 +225,7 @@ struct Pipeline::Impl {
       if (due > now) std::this_thread::sleep_for(std::chrono::nanoseconds(due - now));
     }
     item.wall_in_ns = o.measure_latency ? monotonic_now_ns() : 0;
-    samples_in.fetch_add(1, std::memory_order_relaxed);
+    bump(samples_in);
     return true;
   }
 
@@ -232,8 +242,8 @@ struct Pipeline::Impl {
     out.wall_in_ns = in.wall_in_ns;
     out.wall_out_ns = o.measure_latency ? monotonic_now_ns() : 0;
     if (in.raw.has(sample_flags::kInvalid) || (out.attitude.flags & attitude_flags::kSampleSkipped))
-      invalid.fetch_add(1, std::memory_order_relaxed);
-    samples_out.fetch_add(1, std::memory_order_relaxed);
+      bump(invalid);
+    bump(samples_out);
     last_t_ns.store(in.raw.t_ns, std::memory_order_relaxed);
   }
 
@@ -324,28 +334,43 @@ struct Pipeline::Impl {
   }
 
   // ---- max speed: every stage inline on this thread ----
+  // The source hands over samples a batch at a time (one virtual call and one block copy per
+  // batch); every sample then goes through the same admit / refit / fuse / publish steps as in
+  // the threaded run, in order.
   void run_inline() {
-    pipeline::set_realtime_section(true);
+    constexpr std::size_t kBatch = 256;
+    std::vector<ImuSample> raw(kBatch);
     InputItem in;
     Estimate e;
-    while (!stop_flag().load(std::memory_order_relaxed) && drive(in)) {
-      if (p.refit.enabled) {
-        pipeline::set_realtime_section(false);  // the refit allocates (off the RT path live)
-        if (wants_mag(in.raw)) refitter.add(in.raw.t_ns, in.raw.mag_uT);
-        if (ImuCalibration* next = refit_step(in.raw.t_ns)) {
-          owned.emplace_back(next);
-          adopt(next, in.raw.t_ns);
-          const ImuCalibration* old = nullptr;
-          refit_returns.try_pop(old);  // owned by `owned`, nothing to free
-          CalibrationEvent ev;
-          while (calib_q.try_pop(ev)) publish_calibration(ev.record);
+    pipeline::set_realtime_section(true);
+    bool more = true;
+    while (more && !stop_flag().load(std::memory_order_relaxed)) {
+      const std::size_t n = source.next_batch(raw);
+      if (n < kBatch) more = false;  // fewer only at the end of the source
+      for (std::size_t i = 0; i < n; ++i) {
+        in.raw = raw[i];
+        if (!admit(in)) {
+          more = false;
+          break;
         }
+        if (p.refit.enabled) {
+          pipeline::set_realtime_section(false);  // the refit allocates (off the RT path live)
+          if (wants_mag(in.raw)) refitter.add(in.raw.t_ns, in.raw.mag_uT);
+          if (ImuCalibration* next = refit_step(in.raw.t_ns)) {
+            owned.emplace_back(next);
+            adopt(next, in.raw.t_ns);
+            const ImuCalibration* old = nullptr;
+            refit_returns.try_pop(old);  // owned by `owned`, nothing to free
+            CalibrationEvent ev;
+            while (calib_q.try_pop(ev)) publish_calibration(ev.record);
+          }
+          pipeline::set_realtime_section(true);
+        }
+        fuse(in, e);
+        pipeline::set_realtime_section(false);
+        publish(e);
         pipeline::set_realtime_section(true);
       }
-      fuse(in, e);
-      pipeline::set_realtime_section(false);
-      publish(e);
-      pipeline::set_realtime_section(true);
     }
     pipeline::set_realtime_section(false);
   }
