@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <random>
 
+#include <time.h>
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
@@ -17,6 +18,13 @@
 
 namespace ahrs::app {
 namespace {
+
+// CPU time (user + system) of this process: the cost of the work on a shared machine.
+double cpu_now_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 // A static gyro: bias + rate random walk + white noise (MPU9250-like), written as a binary log.
 void write_gyro_log(const std::string& path, double hours, double rate_hz, std::uint64_t seed) {
@@ -85,46 +93,54 @@ void register_bench_drift(CLI::App& app) {
       }
     } cleanup{path, generated && !o->keep};
 
-    // Baseline: only reading every sample (and touching its gyro).
+    // Baseline: only reading every sample (and touching its gyro), a checked block at a time as
+    // the analysis reads.
     double checksum = 0.0;
     std::uint64_t n_read = 0;
+    double c0 = cpu_now_s();
     TimeNs t0 = monotonic_now_ns();
     {
       drivers::BinaryLogReader log(path);
-      ImuSample s;
-      while (log.next(s)) {
-        checksum += s.gyro_rad_s[0];
-        ++n_read;
+      for (auto block = log.next_block(); !block.empty(); block = log.next_block()) {
+        for (const ImuSample& s : block) checksum += s.gyro_rad_s[0];
+        n_read += block.size();
       }
     }
     const double read_s = seconds_from_ns(monotonic_now_ns() - t0);
+    const double read_cpu_s = cpu_now_s() - c0;
     // Reading + drift + Allan deviation + noise fit (what `ahrs drift --no-attitude` does).
+    c0 = cpu_now_s();
     t0 = monotonic_now_ns();
     calibration::DriftReport r;
     {
       drivers::BinaryLogReader log(path);
       calibration::DriftAnalyzer drift(calibration::DriftParams{});
-      ImuSample s;
-      while (log.next(s)) drift.add(s);
+      for (auto block = log.next_block(); !block.empty(); block = log.next_block())
+        drift.add(block);
       r = drift.finish();
     }
     const double analyse_s = seconds_from_ns(monotonic_now_ns() - t0);
+    const double analyse_cpu_s = cpu_now_s() - c0;
     if (r.samples != n_read) throw Error(path + ": analysis saw a different number of samples");
     std::fprintf(stderr,
                  "%s: %llu samples (%.2f h at %.0f Hz)\n"
-                 "  read only:                    %7.3f s  (%.1f M samples/s)\n"
-                 "  read + drift + Allan + fit:   %7.3f s  (%.1f M samples/s)\n"
-                 "  analysis / read:              %7.2f\n"
+                 "                                 wall           CPU\n"
+                 "  read only:                    %7.3f s  %7.3f s  (%.1f M samples/s wall)\n"
+                 "  read + drift + Allan + fit:   %7.3f s  %7.3f s  (%.1f M samples/s wall)\n"
+                 "  analysis / read:              %7.2f    %7.2f\n"
                  "  Allan points %zu, ARW x %.4f deg/sqrt(h), checksum %.3g\n",
                  path.c_str(), static_cast<unsigned long long>(n_read), r.duration_s / 3600.0,
-                 1.0 / r.tau0_s, read_s, static_cast<double>(n_read) / read_s * 1e-6, analyse_s,
-                 static_cast<double>(n_read) / analyse_s * 1e-6, analyse_s / read_s, r.allan.size(),
+                 1.0 / r.tau0_s, read_s, read_cpu_s, static_cast<double>(n_read) / read_s * 1e-6,
+                 analyse_s, analyse_cpu_s, static_cast<double>(n_read) / analyse_s * 1e-6,
+                 analyse_s / read_s, analyse_cpu_s / read_cpu_s, r.allan.size(),
                  r.noise[0].arw * 180.0 / 3.14159265358979323846 * 60.0, checksum);
     if (o->json)
       print_json(Json{{"file", path},
                       {"samples", n_read},
                       {"read_s", read_s},
+                      {"read_cpu_s", read_cpu_s},
                       {"analyse_s", analyse_s},
+                      {"analyse_cpu_s", analyse_cpu_s},
                       {"ratio", analyse_s / read_s},
                       {"allan_points", r.allan.size()}});
   });

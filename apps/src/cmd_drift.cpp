@@ -5,6 +5,8 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <span>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -333,16 +335,21 @@ void register_drift(CLI::App& app) {
     std::unique_ptr<fusion::AttitudeFilter> filter;
     calibration::AttitudeDriftTracker attitude(o->series_points);
     const TimeNs t0 = monotonic_now_ns();
-    ImuSample s;
+    std::vector<ImuSample> batch(4096);  // read a batch at a time: no call per sample
     bool first = true;
-    while (log->next(s)) {
-      drift.add(s);
+    while (const std::size_t k = log->next_batch(batch)) {
       if (first) {
         first = false;
-        if (!o->no_attitude && s.has(sample_flags::kHasAccel))
+        if (!o->no_attitude && batch[0].has(sample_flags::kHasAccel))
           filter = fusion::make_filter(cfg.fusion);
       }
-      if (filter) {
+      if (!filter) {
+        drift.add(std::span<const ImuSample>(batch.data(), k));
+        continue;
+      }
+      for (std::size_t i = 0; i < k; ++i) {
+        ImuSample& s = batch[i];
+        drift.add(s);
         filter->update(s);
         const AttitudeRecord est = filter->estimate();
         if (est.flags & attitude_flags::kInitialising) continue;

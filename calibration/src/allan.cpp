@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Core>
+
 #include "ahrs/core/error.hpp"
 
 namespace ahrs::calibration {
@@ -13,42 +15,99 @@ StreamingAllan::StreamingAllan(const AllanParams& params) : p_(params) {
                 std::to_string(p_.points_per_octave));
   if (!(p_.min_clusters >= 2.0)) throw Error("allan: min_clusters must be >= 2");
   j_hi_ = 2 * p_.points_per_octave;
-  levels_.resize(kMaxLevels);  // the only allocation; every level starts with S_0 = 0
-  for (auto& lv : levels_) lv.pushes = 1;
-}
-
-// Level L receives S_n at every n = k 2^L and adds the second differences
-// d = S_k - 2 S_{k-j} + S_{k-2j} (in units of the stride) for its j.
-void StreamingAllan::push(int level, const std::array<double, 4>& s) noexcept {
-  Level& lv = levels_[static_cast<std::size_t>(level)];
-  const std::uint64_t k = lv.pushes++;
-  lv.ring[k & (kRing - 1)] = s;
-  const int j_lo = level == 0 ? 1 : p_.points_per_octave;
-  const std::uint64_t j_max = std::min<std::uint64_t>(static_cast<std::uint64_t>(j_hi_ - 1), k / 2);
-  for (std::uint64_t j = static_cast<std::uint64_t>(j_lo); j <= j_max; ++j) {
-    const auto& a = lv.ring[k & (kRing - 1)];
-    const auto& b = lv.ring[(k - j) & (kRing - 1)];
-    const auto& c = lv.ring[(k - 2 * j) & (kRing - 1)];
-    auto& acc = lv.sum_sq[j];
-    for (int i = 0; i < 4; ++i) {
-      const double d = a[i] - 2.0 * b[i] + c[i];
-      acc[i] += d * d;
-    }
-    ++lv.terms[j];
+  history_ = 2 * static_cast<std::size_t>(j_hi_ - 1);
+  pending_.reserve(kBlock);
+  // The only allocations. A run at level L holds at most kBlock / 2^L + 1 new values.
+  levels_.resize(kMaxLevels);
+  for (int level = 0; level < kMaxLevels; ++level) {
+    Level& lv = levels_[static_cast<std::size_t>(level)];
+    const std::size_t capacity = history_ + (kBlock >> std::min(level, 20)) + 2;
+    for (auto& axis : lv.s) axis.assign(capacity, 0.0);
+    lv.size = 1;  // S_0 = 0
+    lv.pushes = 1;
   }
 }
 
 void StreamingAllan::add(const Vec3& rate) noexcept {
-  if (n_ == 0) offset_ = {rate[0], rate[1], rate[2], 0.0};
-  // S_{n+1} = S_n + (y_n - offset); the offset cancels in every second difference.
-  for (int i = 0; i < 3; ++i) sum_[static_cast<std::size_t>(i)] += rate[i] - offset_[i];
+  if (n_ == 0) offset_ = rate;
+  pending_.push_back(rate);  // within the reserved kBlock
   ++n_;
-  push(0, sum_);
-  for (int level = 1; level < kMaxLevels && (n_ & ((std::uint64_t{1} << level) - 1)) == 0; ++level)
-    push(level, sum_);
+  if (pending_.size() == kBlock) flush();
+}
+
+void StreamingAllan::add(std::span<const Vec3> rates) noexcept {
+  for (const Vec3& r : rates) add(r);
+}
+
+// The buffered rates become S values of level 0: S_{n+1} = S_n + (y_n - offset) (the offset
+// cancels in every second difference); then every level sums its new values and hands every
+// other one (those at multiples of its doubled stride) to the next.
+void StreamingAllan::flush() noexcept {
+  if (pending_.empty()) return;
+  Level& l0 = levels_[0];
+  const std::size_t first = l0.size;
+  for (std::size_t a = 0; a < 3; ++a) {
+    double* out = l0.s[a].data() + first;
+    double acc = sum_[a];
+    const double off = offset_[a];
+    for (std::size_t k = 0; k < pending_.size(); ++k) out[k] = acc += pending_[k][a] - off;
+    sum_[a] = acc;
+  }
+  l0.size += pending_.size();
+  l0.pushes += pending_.size();
+  pending_.clear();
+  sum_level(0, first);
+}
+
+// Level `level` holds values [0, size), of which [first_new, size) arrived in this run; value
+// i has index k = pushes - size + i. For each j it adds d_k = S_k - 2 S_{k-j} + S_{k-2j} squared
+// for every new k >= 2 j (S_{k-2j} is in the history: it holds 2 (j_hi - 1) values).
+void StreamingAllan::sum_level(int level, std::size_t first_new) noexcept {
+  Level& lv = levels_[static_cast<std::size_t>(level)];
+  const std::uint64_t index0 = lv.pushes - lv.size;  // index of value 0
+  const std::uint64_t j_lo = level == 0 ? 1 : static_cast<std::uint64_t>(p_.points_per_octave);
+  for (std::uint64_t j = j_lo; j < static_cast<std::uint64_t>(j_hi_); ++j) {
+    const std::uint64_t k_first = std::max<std::uint64_t>(index0 + first_new, 2 * j);
+    if (k_first >= lv.pushes) continue;
+    const auto i0 = static_cast<Eigen::Index>(k_first - index0);
+    const auto len = static_cast<Eigen::Index>(lv.pushes - k_first);
+    const auto jj = static_cast<Eigen::Index>(j);
+    for (std::size_t a = 0; a < 3; ++a) {
+      const double* x = lv.s[a].data();
+      const Eigen::Map<const Eigen::ArrayXd> s_k(x + i0, len), s_j(x + i0 - jj, len),
+          s_2j(x + i0 - 2 * jj, len);
+      lv.sum_sq[j][a] += (s_k - 2.0 * s_j + s_2j).square().sum();
+    }
+  }
+  // Every other value goes up: those whose index is even (index 2k at this level is index k,
+  // S at n = k 2^(L+1), at the next).
+  if (level + 1 < kMaxLevels) {
+    Level& up = levels_[static_cast<std::size_t>(level + 1)];
+    const std::size_t up_first = up.size;
+    std::size_t i = first_new + ((index0 + first_new) & 1);  // first new value of even index
+    for (; i < lv.size; i += 2) {
+      for (std::size_t a = 0; a < 3; ++a) up.s[a][up.size] = lv.s[a][i];
+      ++up.size;
+      ++up.pushes;
+    }
+    if (up.size > up_first) sum_level(level + 1, up_first);
+  }
+  // Keep the last `history_` values for the next run.
+  if (lv.size > history_) {
+    const std::size_t drop = lv.size - history_;
+    for (auto& axis : lv.s)
+      std::copy(axis.begin() + static_cast<std::ptrdiff_t>(drop),
+                axis.begin() + static_cast<std::ptrdiff_t>(lv.size), axis.begin());
+    lv.size = history_;
+  }
 }
 
 std::vector<AllanPoint> StreamingAllan::curve(double tau0_s) const {
+  if (!pending_.empty()) {  // sum the buffered rates in a copy (this one stays as it is)
+    StreamingAllan all = *this;
+    all.flush();
+    return all.curve(tau0_s);
+  }
   std::vector<AllanPoint> out;
   if (!(tau0_s > 0.0) || n_ < 3) return out;
   for (int level = 0; level < kMaxLevels; ++level) {
@@ -57,7 +116,7 @@ std::vector<AllanPoint> StreamingAllan::curve(double tau0_s) const {
     for (int j = j_lo; j < j_hi_; ++j) {
       const std::uint64_t stride = std::uint64_t{1} << level;
       const std::uint64_t m = static_cast<std::uint64_t>(j) * stride;
-      const std::uint64_t terms = lv.terms[static_cast<std::size_t>(j)];
+      const std::uint64_t terms = lv.terms(static_cast<std::uint64_t>(j));
       if (terms == 0 || static_cast<double>(n_) < p_.min_clusters * static_cast<double>(m))
         continue;
       AllanPoint pt;

@@ -43,9 +43,13 @@ void DriftAnalyzer::add_knot() {
       if (k.n % (2 * stride_) == 0) knots_[w++] = k;
     knots_.resize(w);
     stride_ *= 2;
-    if (n_ % stride_ != 0) return;
+    if (n_ % stride_ != 0) {
+      to_knot_ = stride_ - n_ % stride_;
+      return;
+    }
   }
   knots_.push_back({n_, sum_});
+  to_knot_ = stride_;
 }
 
 void DriftAnalyzer::add(const ImuSample& s) noexcept {
@@ -75,7 +79,7 @@ void DriftAnalyzer::add(const ImuSample& s) noexcept {
       window_open_ = false;
     }
   }
-  if (n_ % stride_ == 0) add_knot();
+  if (--to_knot_ == 0) add_knot();  // n_ % stride_ == 0, without a division per sample
   if (s.has(sample_flags::kHasTemperature) && std::isfinite(s.temperature_c)) {
     if (n_temp_ == 0) {
       temp_offset_ = s.temperature_c;
@@ -93,6 +97,10 @@ void DriftAnalyzer::add(const ImuSample& s) noexcept {
       s_ty_[i] += t * y[i];
     }
   }
+}
+
+void DriftAnalyzer::add(std::span<const ImuSample> samples) noexcept {
+  for (const ImuSample& s : samples) add(s);
 }
 
 DriftReport DriftAnalyzer::finish() const {

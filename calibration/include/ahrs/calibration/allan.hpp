@@ -6,15 +6,19 @@
 // of the rate samples y (S_0 = 0) and tau = m tau0,
 //   AVAR(tau) = 1 / (2 m^2 K) * sum_k (S_{ks+2m} - 2 S_{ks+m} + S_{ks})^2,   k = 0..K-1
 // over every start point ks (stride s) that fits in the log. The averaging factors are
-// log-spaced: octave level L holds S sampled every s = 2^L samples in a ring of 64 values and
-// serves m = j 2^L for j in [R, 2R) (level 0: j in [1, 2R)), R = points_per_octave. Level 0
-// (m < 2R) is the fully overlapping estimator (s = 1); above it the start points are spaced
-// s <= m / R apart, which keeps all but a few percent of the fully overlapping estimator's
-// degrees of freedom. Memory is a fixed ~160 KB whatever the length of the log; per-sample work is
-// (2R - 1) + R terms per axis, amortised.
+// log-spaced: octave level L holds S sampled every s = 2^L samples and serves m = j 2^L for j
+// in [R, 2R) (level 0: j in [1, 2R)), R = points_per_octave. Level 0 (m < 2R) is the fully
+// overlapping estimator (s = 1); above it the start points are spaced s <= m / R apart, which
+// keeps all but a few percent of the fully overlapping estimator's degrees of freedom.
+// Streaming in blocks: rates are buffered and every kBlock of them become a run of S values per
+// level (the level's last 2 (2R - 1) values before it kept as history); each j's second
+// differences are then one contiguous, vectorised sum over the run (Eigen), per axis. Memory is
+// a fixed few hundred KB whatever the length of the log; work per sample is (2R - 1) + R terms
+// per axis, amortised.
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "ahrs/core/config.hpp"
@@ -55,13 +59,15 @@ struct AllanPoint {
 
 class StreamingAllan {
  public:
-  static constexpr int kMaxLevels = 48;  // 2^48 samples: 9 years at 1 kHz
-  static constexpr int kRing = 64;       // values of S kept per level (>= 4 R_max)
+  static constexpr int kMaxLevels = 48;        // 2^48 samples: 9 years at 1 kHz
+  static constexpr std::size_t kBlock = 4096;  // rates buffered before they are summed
 
   explicit StreamingAllan(const AllanParams& params = {});
 
   // Adds one rate sample (any unit; the curve comes out in the same unit). No allocation.
   void add(const Vec3& rate) noexcept;
+  // Consecutive rate samples, the same as add() on each.
+  void add(std::span<const Vec3> rates) noexcept;
 
   std::uint64_t count() const { return n_; }
 
@@ -69,19 +75,26 @@ class StreamingAllan {
   std::vector<AllanPoint> curve(double tau0_s) const;
 
  private:
-  struct alignas(32) Level {
-    std::array<std::array<double, 4>, kRing> ring{};  // S at multiples of the stride
-    std::array<std::array<double, 4>, 32> sum_sq{};   // by j
-    std::array<std::uint64_t, 32> terms{};            // by j
-    std::uint64_t pushes = 0;                         // values written (S_0 included)
+  struct Level {
+    // S at multiples of the stride, per axis: `history` values from before the current run,
+    // then the run. Capacity fixed at construction.
+    std::array<std::vector<double>, 3> s;
+    std::size_t size = 0;      // values in s (per axis)
+    std::uint64_t pushes = 0;  // values received so far (S_0 included): index of the next
+    std::array<std::array<double, 3>, 32> sum_sq{};  // by j
+    // Second differences summed for j: one per value k >= 2 j, i.e. pushes - 2 j.
+    std::uint64_t terms(std::uint64_t j) const { return pushes > 2 * j ? pushes - 2 * j : 0; }
   };
-  void push(int level, const std::array<double, 4>& s) noexcept;
+  void flush() noexcept;  // sums the buffered rates
+  void sum_level(int level, std::size_t first_new) noexcept;
 
   AllanParams p_;
-  int j_hi_ = 8;  // 2 R
+  int j_hi_ = 8;              // 2 R
+  std::size_t history_ = 14;  // values of S a level keeps before a run: 2 (j_hi - 1)
   std::uint64_t n_ = 0;
-  std::array<double, 4> offset_{};  // first sample, subtracted for numerical conditioning
-  std::array<double, 4> sum_{};     // S_n of (y - offset)
+  Vec3 offset_{};                // first sample, subtracted for numerical conditioning
+  std::array<double, 3> sum_{};  // S_n of (y - offset) up to the buffered rates
+  std::vector<Vec3> pending_;    // buffered rates (capacity kBlock)
   std::vector<Level> levels_;
 };
 

@@ -12,6 +12,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -85,6 +86,8 @@ class DriftAnalyzer {
 
   // One sample; samples without a valid gyro are counted and left out. No allocation.
   void add(const ImuSample& s) noexcept;
+  // Consecutive samples (a block of a log), the same as add() on each in order.
+  void add(std::span<const ImuSample> samples) noexcept;
 
   std::uint64_t count() const { return n_; }
 
@@ -110,6 +113,7 @@ class DriftAnalyzer {
   // Decimated series: a knot every stride_ samples.
   std::vector<SeriesKnot> knots_;
   std::uint64_t stride_ = 1;
+  std::uint64_t to_knot_ = 1;  // samples until the next knot (n_ reaches a multiple of stride_)
   // Temperature sums (temperature offset by the first reading).
   std::uint64_t n_temp_ = 0;
   double temp_offset_ = 0.0, s_t_ = 0.0, s_tt_ = 0.0, t_min_ = 0.0, t_max_ = 0.0;
