@@ -588,7 +588,7 @@ dds:
   # DDS domain; only participants in the same domain meet [range 0.0 .. 232.0]
   domain_id: 0
 
-  # discovery scope: localhost (shared memory + UDP on 127.0.0.1, unicast discovery, no multicast) or network (UDP on network_interfaces, multicast discovery unless network_peers is set) (localhost | network)
+  # discovery scope: localhost (UDP on 127.0.0.1, unicast discovery, no multicast; plus shared memory if shared_memory is on) or network (UDP on network_interfaces, multicast discovery unless network_peers is set) (localhost | network)
   scope: "localhost"
 
   # Fast DDS XML QoS profiles (empty: the shipped config/dds/ahrs_qos.xml, compiled in)
@@ -606,8 +606,8 @@ dds:
   # network scope: unicast discovery peers (IPv4 addresses; empty: multicast discovery)
   network_peers: []
 
-  # localhost scope: also offer the shared-memory transport (and data-sharing)
-  shared_memory: true
+  # also offer Fast DDS's shared-memory transport (off: with Fast DDS 2.9.1 a subscriber restarted after a kill -9 can stop receiving, and it was not faster here; docs/dds.md)
+  shared_memory: false
 
   # DDS-Security
   security:

@@ -28,7 +28,14 @@
     <!-- ahrs/attitude: every estimate (up to 1 kHz). Reliable so a healthy subscriber loses
          nothing, KEEP_LAST so a slow or dead one never blocks the writer (the oldest unacked
          sample is dropped instead); volatile (a late joiner wants the next sample, not old
-         ones). 1000 samples = 1 s of repair window at 1 kHz. Bounded type: data-sharing. -->
+         ones). 1000 samples = 1 s of repair window at 1 kHz.
+         Data-sharing is OFF on every topic although the bounded types allow it: in Fast DDS
+         2.9.1 a data-sharing reader killed while it holds its notification mutex makes the
+         writer's heartbeat thread throw boost::interprocess_exception ("owner died without
+         unlocking?") and terminate the publishing process (reproduced about 1 kill in 6 by
+         DdsFaults.KilledAndRestartedSubscriber...). The shared-memory transport carries the
+         samples instead and survives a killed reader. Turn it on in your own profiles file
+         (dds.profiles_file) only where no subscriber can die. -->
     <data_writer profile_name="ahrs.writer.ahrs/attitude">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>
@@ -46,7 +53,7 @@
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
-        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
@@ -63,7 +70,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
@@ -138,7 +145,7 @@
         </reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
-        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
@@ -149,7 +156,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
-        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
@@ -167,7 +174,7 @@
         </reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
-        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
@@ -178,7 +185,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
-        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <cstring>
 
@@ -253,11 +254,17 @@ TEST(DdsParticipant, LocalhostScopeIsLoopbackUnicastOnly) {
   p.localhost_participants = 12;
   const auto qos = participant_qos(p, "t");
   EXPECT_FALSE(qos.transport().use_builtin_transports);
-  ASSERT_EQ(qos.transport().user_transports.size(), 2u);  // shared memory + UDPv4
+  ASSERT_EQ(qos.transport().user_transports.size(), 1u);  // UDPv4 only: shared memory is off
   auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(
-      qos.transport().user_transports[1]);
+      qos.transport().user_transports[0]);
   ASSERT_TRUE(udp);
   EXPECT_EQ(udp->interfaceWhiteList, std::vector<std::string>{"127.0.0.1"});
+  DdsParams shm = p;
+  shm.shared_memory = true;
+  const auto qos_shm = participant_qos(shm, "t");
+  ASSERT_EQ(qos_shm.transport().user_transports.size(), 2u);  // shared memory + UDPv4
+  EXPECT_TRUE(std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(
+      qos_shm.transport().user_transports[0]));
   const auto& b = qos.wire_protocol().builtin;
   EXPECT_TRUE(b.metatrafficMulticastLocatorList.empty());
   ASSERT_EQ(b.metatrafficUnicastLocatorList.size(), 1u);
@@ -279,7 +286,7 @@ TEST(DdsParticipant, ProfilesSetEveryTopicsQosExplicitly) {
   EXPECT_EQ(att.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
   EXPECT_EQ(att.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
   EXPECT_EQ(att.history().depth, 1000);
-  EXPECT_EQ(att.data_sharing().kind(), fdds::AUTO);
+  EXPECT_EQ(att.data_sharing().kind(), fdds::OFF);  // see config/dds/ahrs_qos.xml
   const auto cal = part.writer_qos(kTopicCalibration);
   EXPECT_EQ(cal.durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
   EXPECT_EQ(cal.history().depth, 1);

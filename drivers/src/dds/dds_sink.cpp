@@ -167,11 +167,22 @@ class DdsSink final : public OutputSink {
   }
 
  private:
+  // Fast DDS 2.9.1 throws out of DataWriter::write when a data-sharing or shared-memory reader
+  // died holding its notification mutex (boost::interprocess lock timeout). A dead subscriber
+  // must not take the publisher down: the sample counts as a failed write, and the first one
+  // is reported.
   void write(fdds::DataWriter* w, void* data) {
-    if (w->write(data))
-      ++written_;
-    else
-      ++write_failures_;
+    try {
+      if (w->write(data)) {
+        ++written_;
+        return;
+      }
+    } catch (const std::exception& e) {
+      if (write_exceptions_++ == 0)
+        spdlog::warn("DDS: write on '{}' failed inside Fast DDS ({}); counting it and going on",
+                     w->get_topic()->get_name(), e.what());
+    }
+    ++write_failures_;
   }
 
   void write_status(StatusMsg& m) {
@@ -230,7 +241,8 @@ class DdsSink final : public OutputSink {
   AttitudeMsg attitude_;
   ImuMsg imu_;
   MagneticFieldMsg mag_;
-  std::uint64_t written_ = 0, write_failures_ = 0, samples_out_ = 0, mag_disturbed_ = 0;
+  std::uint64_t written_ = 0, write_failures_ = 0, write_exceptions_ = 0, samples_out_ = 0,
+                mag_disturbed_ = 0;
   bool have_offset_ = false;
   TimeNs sensor_to_system_ns_ = 0;
   bool pipeline_reports_status_ = false;

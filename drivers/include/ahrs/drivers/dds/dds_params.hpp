@@ -40,7 +40,9 @@ struct DdsParams {
   int localhost_participants = 32;
   std::vector<std::string> network_interfaces;
   std::vector<std::string> network_peers;
-  bool shared_memory = true;
+  // Off by default: Fast DDS 2.9.1's shared-memory transport does not survive a subscriber
+  // killed mid-stream (docs/dds.md, "Shared memory and data-sharing").
+  bool shared_memory = false;
   SecurityParams security;
 
   template <class V>
@@ -50,8 +52,9 @@ struct DdsParams {
     v("domain_id", domain_id, "DDS domain; only participants in the same domain meet",
       config::Range{0, 232});
     v("scope", scope,
-      "discovery scope: localhost (shared memory + UDP on 127.0.0.1, unicast discovery, no "
-      "multicast) or network (UDP on network_interfaces, multicast discovery unless "
+      "discovery scope: localhost (UDP on 127.0.0.1, unicast discovery, no multicast; plus "
+      "shared memory if shared_memory is on) or network (UDP on network_interfaces, multicast "
+      "discovery unless "
       "network_peers is set)",
       config::Choices{{"localhost", "network"}});
     v("profiles_file", profiles_file,
@@ -66,7 +69,8 @@ struct DdsParams {
     v("network_peers", network_peers,
       "network scope: unicast discovery peers (IPv4 addresses; empty: multicast discovery)");
     v("shared_memory", shared_memory,
-      "localhost scope: also offer the shared-memory transport (and data-sharing)");
+      "also offer Fast DDS's shared-memory transport (off: with Fast DDS 2.9.1 a subscriber "
+      "restarted after a kill -9 can stop receiving, and it was not faster here; docs/dds.md)");
     v("security", security, "DDS-Security");
   }
 };

@@ -1,0 +1,120 @@
+// dds.scope = network, inside a network namespace the test creates itself (unshare --net), so
+// nothing reaches the machine's real interfaces or the LAN. The namespace holds a loopback and
+// a veth pair, one end with a private address; `ahrs run` and `ahrs echo` both run in it.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "dds_fixtures.hpp"
+#include "dds_test_util.hpp"
+
+namespace ahrs::drivers::dds {
+namespace {
+
+using test::TempDir;
+using test::dds::Child;
+using test::dds::json_lines;
+using test::dds::test_domain;
+using test::dds::write_dds_config;
+using namespace fixtures;
+
+constexpr const char* kUnshare = "/usr/bin/unshare";
+constexpr const char* kIfAddr = "10.231.7.1";
+
+bool can_make_namespaces() {
+  if (::access(kUnshare, X_OK) != 0) return false;
+  TempDir dir;
+  Child probe({"--net", "sh", "-c", "ip link set lo up && ip link add t0 type veth peer name t1"},
+              dir.path().string(), {}, kUnshare);
+  return probe.wait(10) == 0;
+}
+
+// A shell script run in a fresh network namespace: interfaces up, `ahrs run` in the
+// background, `ahrs echo` in the foreground, then the veth end's transmit counter
+// (proof that discovery went out on the chosen interface) and the echo's exit code.
+std::string namespace_script(const TempDir& dir, const std::string& run_cfg,
+                             const std::string& echo_cfg, int count) {
+  const std::string ahrs = AHRS_BIN;
+  return "set -e\ncd '" + dir.path().string() +
+         "'\n"
+         "ip link set lo up\n"
+         "ip link add ahrs0 type veth peer name ahrs1\n"
+         "ip link set ahrs1 up\n"
+         "ip addr add " +
+         std::string(kIfAddr) +
+         "/24 dev ahrs0\n"
+         "ip link set ahrs0 multicast on up\n"
+         "ip route add 239.0.0.0/8 dev ahrs0\n" +
+         ahrs + " run --config " + run_cfg + " --duration 30 2>run.err &\n" + "run=$!\n" +
+         "set +e\n" + ahrs + " echo ahrs/attitude --config " + echo_cfg + " --json --count " +
+         std::to_string(count) +
+         " --timeout 30 >echo.out 2>echo.err\n"
+         "rc=$?\n"
+         "kill -INT $run; wait $run\n"
+         // /proc/net/dev is the reader's namespace's (sysfs would show the host's)
+         "echo \"tx_packets=$(awk '/ahrs0:/ {sub(/.*:/, \"\"); print $10}' /proc/net/dev)\" >&2\n"
+         "exit $rc\n";
+}
+
+// The file's text, or a note that the script never wrote it.
+std::string read_text(const std::string& path) {
+  return std::filesystem::exists(path) ? test::read_file(path) : "(no " + path + ")";
+}
+
+void expect_consecutive(const std::vector<json>& lines, std::size_t count) {
+  ASSERT_EQ(lines.size(), count);
+  for (std::size_t i = 1; i < lines.size(); ++i)
+    EXPECT_EQ(lines[i]["seq"].get<std::uint64_t>(), lines[i - 1]["seq"].get<std::uint64_t>() + 1);
+}
+
+long tx_packets(const std::string& err) {
+  const auto at = err.rfind("tx_packets=");
+  if (at == std::string::npos) return -1;
+  const auto end = err.find_first_not_of("0123456789", at + 11);
+  const std::string digits =
+      err.substr(at + 11, end == std::string::npos ? std::string::npos : end - (at + 11));
+  return digits.empty() ? -1 : std::stol(digits);
+}
+
+// Multicast discovery (SPDP 239.255.0.1) on the interface named in dds.network_interfaces,
+// no shared memory: the samples cross UDP.
+TEST(DdsNetwork, MulticastDiscoveryOnTheChosenInterfaceInATestNamespace) {
+  if (!can_make_namespaces()) GTEST_SKIP() << "cannot create network namespaces here";
+  TempDir dir;
+  const int domain = test_domain();
+  const std::string dds = std::string("scope: network\nshared_memory: false\n") +
+                          "network_interfaces: [\"" + kIfAddr + "\"]\n";
+  const std::string run_cfg = write_dds_config(dir, "run.yaml", domain, dds);
+  const std::string echo_cfg = write_dds_config(dir, "echo.yaml", domain, dds);
+  Child ns({"--net", "sh", "-c", namespace_script(dir, run_cfg, echo_cfg, 100)},
+           dir.path().string(), {}, kUnshare);
+  const int rc = ns.wait(60);
+  const std::string echo_err = read_text(dir.file("echo.err")),
+                    run_err = read_text(dir.file("run.err"));
+  ASSERT_EQ(rc, 0) << ns.err() << "\n--- echo:\n" << echo_err << "\n--- run:\n" << run_err;
+  expect_consecutive(json_lines(read_text(dir.file("echo.out"))), 100);
+  EXPECT_GT(tx_packets(ns.err()), 0) << "nothing was sent on the chosen interface\n" << ns.err();
+}
+
+// Unicast discovery through dds.network_peers: no multicast at all.
+TEST(DdsNetwork, UnicastPeersWithoutMulticastInATestNamespace) {
+  if (!can_make_namespaces()) GTEST_SKIP() << "cannot create network namespaces here";
+  TempDir dir;
+  const int domain = test_domain(3);
+  const std::string dds = std::string("scope: network\nshared_memory: false\n") +
+                          "network_interfaces: [\"" + kIfAddr + "\"]\n" + "network_peers: [\"" +
+                          kIfAddr + "\"]\n";
+  const std::string run_cfg = write_dds_config(dir, "run.yaml", domain, dds);
+  const std::string echo_cfg = write_dds_config(dir, "echo.yaml", domain, dds);
+  Child ns({"--net", "sh", "-c", namespace_script(dir, run_cfg, echo_cfg, 100)},
+           dir.path().string(), {}, kUnshare);
+  const int rc = ns.wait(60);
+  const std::string echo_err = read_text(dir.file("echo.err")),
+                    run_err = read_text(dir.file("run.err"));
+  ASSERT_EQ(rc, 0) << ns.err() << "\n--- echo:\n" << echo_err << "\n--- run:\n" << run_err;
+  expect_consecutive(json_lines(read_text(dir.file("echo.out"))), 100);
+}
+
+}  // namespace
+}  // namespace ahrs::drivers::dds
