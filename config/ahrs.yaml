@@ -12,7 +12,7 @@ run:
   # replay/sim pace: 1 live, N times faster, 0 as fast as possible [range 0.0 .. 1e+06]
   speed: 1.0
 
-  # stop after this much sensor time, 0 = until the source ends [s] [range 0.0 .. 1e+09]
+  # sim and mpu9250 drivers: stop after this much sensor time, 0 = until the source ends or Ctrl-C [s]; a replay always runs to the end of its log unless --duration is given [range 0.0 .. 1e+09]
   duration_s: 15.0
 
   # attitude lines printed per second of sensor time [Hz] [range 0.0 .. 1000.0]

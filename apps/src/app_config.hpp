@@ -17,7 +17,7 @@ struct RunParams {
   std::string driver = "sim";
   std::string log;             // replay driver input
   double speed = 1.0;          // 1 = live pace, N = N times faster, 0 = as fast as possible
-  double duration_s = 15.0;    // stop after this much sensor time, 0 = until the source ends
+  double duration_s = 15.0;    // sim/mpu9250: stop after this much sensor time, 0 = never
   double print_rate_hz = 4.0;  // attitude lines per second of sensor time on stderr
 
   template <class V>
@@ -26,7 +26,9 @@ struct RunParams {
     v("log", log, "log file for the replay driver");
     v("speed", speed, "replay/sim pace: 1 live, N times faster, 0 as fast as possible",
       config::Range{0.0, 1e6});
-    v("duration_s", duration_s, "stop after this much sensor time, 0 = until the source ends [s]",
+    v("duration_s", duration_s,
+      "sim and mpu9250 drivers: stop after this much sensor time, 0 = until the source ends or "
+      "Ctrl-C [s]; a replay always runs to the end of its log unless --duration is given",
       config::Range{0.0, 1e9});
     v("print_rate_hz", print_rate_hz, "attitude lines printed per second of sensor time [Hz]",
       config::Range{0.0, 1000.0});

@@ -72,8 +72,10 @@ struct RunOptions {
     cmd.add_option("--log", log, "log file for --driver replay (overrides run.log)");
     cmd.add_option("--speed", speed,
                    "pace: 1 live, N times faster, max as fast as possible (inline, one thread)");
-    cmd.add_option("--duration", duration_s,
-                   "stop after this much sensor time [s], 0 = at the end of the source")
+    cmd.add_option(
+           "--duration", duration_s,
+           "stop after this much sensor time [s], 0 = at the end of the source (default for "
+           "a replay: the whole log; otherwise run.duration_s)")
         ->check(CLI::NonNegativeNumber);
     cmd.add_option("--calibration", calibration, "calibration YAML (overrides calibration.file)");
     cmd.add_option("--filter", filter, "filter name (overrides fusion.filter)");
@@ -101,7 +103,13 @@ struct RunOptions {
     if (!log.empty()) cfg.run.log = log;
     if (!log.empty() && driver.empty()) cfg.run.driver = "replay";
     if (!speed.empty()) cfg.run.speed = parse_speed(speed);
-    if (duration_s >= 0.0) cfg.run.duration_s = duration_s;
+    // A replay is the whole log unless --duration cuts it: the config's run.duration_s is the
+    // length of a simulated or live run, and must not silently truncate a recording.
+    if (duration_s >= 0.0) {
+      cfg.run.duration_s = duration_s;
+    } else if (cfg.run.driver == "replay") {
+      cfg.run.duration_s = 0.0;
+    }
     if (!calibration.empty()) cfg.calibration.file = calibration;
     if (!filter.empty()) cfg.fusion.filter = filter;
     if (no_mag) cfg.fusion.use_mag = false;

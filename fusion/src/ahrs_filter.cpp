@@ -66,9 +66,17 @@ Quat AhrsFilter::q_earth6_from_body() const {
 
 Quat AhrsFilter::q_earth_from_body() const {
   const Quat q6 = q_earth6_from_body();
-  const double h = 0.5 * s_.delta_rad;
-  // q_earth_from_body = Rz(delta) * q_earth6_from_body
-  return Quat(std::cos(h), 0.0, 0.0, std::sin(h)) * q6;
+  // cos and sin of delta / 2 change only at a heading step (at most every
+  // heading_update_period_s), so they are kept until delta changes (NaN: not computed yet).
+  if (!(heading_cache_delta_rad_ == s_.delta_rad)) {
+    const double h = 0.5 * s_.delta_rad;
+    heading_cache_cs_ = {std::cos(h), std::sin(h)};
+    heading_cache_delta_rad_ = s_.delta_rad;
+  }
+  const double c = heading_cache_cs_[0], sn = heading_cache_cs_[1];
+  // q_earth_from_body = Rz(delta) * q_earth6_from_body = (c + sn k) q6
+  return Quat(c * q6.w() - sn * q6.z(), c * q6.x() - sn * q6.y(), c * q6.y() + sn * q6.x(),
+              c * q6.z() + sn * q6.w());
 }
 
 void AhrsFilter::set_coefficients(double dt_s) {
@@ -226,7 +234,8 @@ void AhrsFilter::update_bias(const Matrix3d& r_now, double dt_s) {
   //   rest:   y = LP(gyro), H = I
   //   motion: y = correction rate (x, y) of the inclination step, H = LP(R(q_earth6_from_body))
   //           with the low-pass of R b subtracted (VQF eq. 27-29)
-  for (int i = 0; i < 9; ++i) s_.bias_r_dt_sum[i] += r_now.data()[i] * dt_s;
+  using Vector9d = Eigen::Matrix<double, 9, 1>;
+  Eigen::Map<Vector9d>(s_.bias_r_dt_sum.data()) += Eigen::Map<const Vector9d>(r_now.data()) * dt_s;
   s_.bias_period_s += dt_s;
   if (++s_.bias_period_samples < c_.bias_n) return;
 
@@ -421,7 +430,8 @@ AttitudeRecord AhrsFilter::estimate() const {
   const Quat q = p_.use_mag ? q_earth_from_body() : q_earth6_from_body();
   r.q_wxyz = wxyz_from_quat(canonical(q));
   r.gyro_bias_rad_s = s_.bias_rad_s;
-  r.uncertainty_rad = std::hypot(s_.sigma_incl_rad, s_.sigma_heading_rad);
+  // Both sigmas are at most pi: no overflow, so no need for the slower std::hypot.
+  r.uncertainty_rad = std::sqrt(sq(s_.sigma_incl_rad) + sq(s_.sigma_heading_rad));
   r.flags = s_.flags;
   return r;
 }

@@ -159,6 +159,29 @@ TEST(Cli, SimWritesALogThatReplaysAgainstItsTruth) {
   EXPECT_NEAR(ned.back()[4], z, 1e-9);
 }
 
+TEST(Cli, RunReplayAndRecordKeepTheWholeLogUnlessDurationCutsIt) {
+  // run.duration_s (15 s by default) is the length of a simulated run; a 30 s recording replayed
+  // through `ahrs run` or re-recorded with `ahrs record` keeps all 3000 samples.
+  TempDir tmp;
+  auto r = run_ahrs({"sim", "-o", tmp.file("sim.csv"), "--duration", "30", "--seed", "4"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_ahrs({"run", "--log", tmp.file("sim.csv"), "--speed", "max", "--quiet", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["samples"], 3000);
+  r = run_ahrs(
+      {"record", "--log", tmp.file("sim.csv"), "--speed", "max", "-o", tmp.file("copy.ahrslog")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_ahrs({"replay", tmp.file("copy.ahrslog"), "-o", tmp.file("est.csv"), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["samples"], 3000);
+  r = run_ahrs({"run", "--log", tmp.file("sim.csv"), "--speed", "max", "--quiet", "--json",
+                "--duration", "10"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const int cut = nlohmann::json::parse(r.out)["samples"].get<int>();
+  EXPECT_GE(cut, 1000);
+  EXPECT_LE(cut, 1002);
+}
+
 TEST(Cli, RunOnTheEmbeddedDefaultPrintsAttitudeAndError) {
   // The embedded default (simulated IMU), ten times faster than live so the test is short.
   const auto r = run_ahrs({"run", "--speed", "10"}, 60.0);

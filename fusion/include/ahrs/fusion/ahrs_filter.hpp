@@ -19,6 +19,9 @@
 //            samples are ignored for up to mag_max_rejection_s; a new stable field is accepted
 //            after mag_new_time_s of motion
 //   taps: accel samples far from the low-passed specific force are left out of the low-pass.
+#include <array>
+#include <limits>
+
 #include "ahrs/fusion/filter.hpp"
 #include "ahrs/fusion/filter_util.hpp"
 
@@ -297,6 +300,9 @@ class AhrsFilter final : public AttitudeFilter {
   AhrsParams p_;
   Coefficients c_;
   State s_;
+  // estimate()'s heading rotation for the delta it was computed for (not part of the state).
+  mutable double heading_cache_delta_rad_ = std::numeric_limits<double>::quiet_NaN();
+  mutable std::array<double, 2> heading_cache_cs_{1.0, 0.0};
 };
 
 }  // namespace ahrs::fusion

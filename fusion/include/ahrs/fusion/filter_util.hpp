@@ -199,25 +199,31 @@ struct LowPass2 {
   void reset() { *this = LowPass2{}; }
 
   const std::array<double, N>& step(const double* x, const Butter2& c, double tau_s, double dt_s) {
-    if (!running) {
-      warmup_s += dt_s;
-      for (int i = 0; i < N; ++i) sum[i] += x[i] * dt_s;
-      const double inv = 1.0 / warmup_s;
-      for (int i = 0; i < N; ++i) y[i] = sum[i] * inv;
-      if (warmup_s >= tau_s) {
-        for (int i = 0; i < N; ++i) {
-          z[2 * i] = y[i] * (1.0 - c.b0);
-          z[2 * i + 1] = y[i] * (c.b2 - c.a2);
-        }
-        running = true;
-      }
-      return y;
-    }
+    if (!running) [[unlikely]]
+      return warmup_step(x, c, tau_s, dt_s);
     for (int i = 0; i < N; ++i) {
       const double out = c.b0 * x[i] + z[2 * i];
       z[2 * i] = c.b1 * x[i] - c.a1 * out + z[2 * i + 1];
       z[2 * i + 1] = c.b2 * x[i] - c.a2 * out;
       y[i] = out;
+    }
+    return y;
+  }
+
+  // The averaging start (out of line: it runs for tau_s at most, the hot path above forever).
+  [[gnu::noinline, gnu::cold]] const std::array<double, N>& warmup_step(const double* x,
+                                                                        const Butter2& c,
+                                                                        double tau_s, double dt_s) {
+    warmup_s += dt_s;
+    for (int i = 0; i < N; ++i) sum[i] += x[i] * dt_s;
+    const double inv = 1.0 / warmup_s;
+    for (int i = 0; i < N; ++i) y[i] = sum[i] * inv;
+    if (warmup_s >= tau_s) {
+      for (int i = 0; i < N; ++i) {
+        z[2 * i] = y[i] * (1.0 - c.b0);
+        z[2 * i + 1] = y[i] * (c.b2 - c.a2);
+      }
+      running = true;
     }
     return y;
   }
