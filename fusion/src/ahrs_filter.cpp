@@ -80,11 +80,14 @@ Quat AhrsFilter::q_earth_from_body() const {
 }
 
 void AhrsFilter::set_coefficients(double dt_s) {
-  const Butter2 acc = butter2(p_.tau_acc_s, dt_s);
-  const Butter2 rest = butter2(p_.rest_filter_tau_s, dt_s);
-  // The bias step runs every bias_n samples, its low-passes at that period.
-  const double n = std::max(1.0, std::round(p_.bias_update_period_s / dt_s));
-  const double bias_dt_s = n * dt_s;
+  // The low-passes run once per correction period (period_n samples), the bias step once per
+  // bias_n correction periods.
+  const double period_n = std::max(1.0, std::round(p_.correction_period_s / dt_s));
+  const double period_dt_s = period_n * dt_s;
+  const Butter2 acc = butter2(p_.tau_acc_s, period_dt_s);
+  const Butter2 rest = butter2(p_.rest_filter_tau_s, period_dt_s);
+  const double n = std::max(1.0, std::round(p_.bias_update_period_s / period_dt_s));
+  const double bias_dt_s = n * period_dt_s;
   const Butter2 bias_lp = butter2(p_.tau_acc_s, bias_dt_s);
   if (c_.acc.dt_s > 0.0) {
     s_.acc_lp.adapt(c_.acc, acc);
@@ -95,6 +98,8 @@ void AhrsFilter::set_coefficients(double dt_s) {
   }
   c_.acc = acc;
   c_.rest = rest;
+  c_.period_n = static_cast<int>(std::min(period_n, 1e9));
+  c_.sample_dt_s = dt_s;
   c_.k_acc_rate = 1.0 / p_.tau_acc_s;
   c_.bias_n = static_cast<int>(std::min(n, 1e9));
   c_.bias_lp = bias_lp;
@@ -128,31 +133,32 @@ void AhrsFilter::update(const ImuSample& s) {
   s_.flags &= ~(af::kSampleSkipped | af::kTimeInvalid | af::kAccelRejected | af::kAccelIgnored |
                 af::kMagUsed | af::kNewMagField | af::kDegraded);
   const double dt_s = admit_sample(s, s_.clock, s_.flags, p_.max_dt_s);
-  if (dt_s <= 0.0) return;  // skipped, or first sample or a gap: only the clock is set
-  if (needs_update(c_.acc.dt_s, dt_s)) set_coefficients(dt_s);
+  if (dt_s <= 0.0) {
+    // First sample or a gap: only the clock is set, and nothing from before it is averaged
+    // with what follows. Skipped samples (< 0) leave everything as it was.
+    if (dt_s == 0.0) s_.period = State::Period{};
+    return;
+  }
+  if (needs_update(c_.sample_dt_s, dt_s)) set_coefficients(dt_s);
 
-  if (s.has(kHasGyro)) update_gyro(eig(s.gyro_rad_s), dt_s);
+  if (s.has(kHasGyro)) gyro_sample(eig(s.gyro_rad_s), dt_s);
   if (s.has(kGyroSaturated)) s_.flags |= af::kDegraded;
-
-  bool inclination_corrected = false;
   if (s.has(kHasAccel) && !zero3(s.accel_m_s2)) {
-    inclination_corrected = update_accel(eig(s.accel_m_s2), dt_s);
+    accel_sample(eig(s.accel_m_s2), dt_s);
   } else {
     s_.flags |= af::kAccelIgnored;
   }
-
-  const bool mag = usable_mag(s, p_.use_mag);
-  if (mag || inclination_corrected) {
-    const Matrix3d r6 = q_earth6_from_body().toRotationMatrix();
-    if (inclination_corrected && (p_.motion_bias_estimation || p_.rest_bias_estimation))
-      update_bias(r6, dt_s);
-    if (mag) {
-      const double dt_mag_s = admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
-      if (needs_update(c_.mag_current.dt_s, dt_mag_s)) set_mag_coefficients(dt_mag_s);
-      update_mag(r6, eig(s.mag_uT), dt_mag_s);
-      s_.flags |= af::kMagUsed;
-    }
+  State::Period& per = s_.period;
+  if (usable_mag(s, p_.use_mag)) {
+    // The field in the near-inertial frame, where the earth field is constant.
+    const Vector3d mag_gyro = ConstQuatMap(s_.q_gyro_from_body_xyzw.data()) * eig(s.mag_uT);
+    eig(per.mag_gyro) += mag_gyro;
+    per.mag_s += admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
+    ++per.mag_samples;
+    s_.flags |= af::kMagUsed;
   }
+  per.dt_s += dt_s;
+  if (++per.samples >= c_.period_n) correction_step();
 
   const bool starting = !s_.acc_lp.running || (p_.use_mag && s_.k_mag_init != 0.0);
   s_.flags = (s_.flags & ~(af::kInitialising | af::kRest | af::kMagDisturbed)) |
@@ -160,61 +166,103 @@ void AhrsFilter::update(const ImuSample& s) {
              (p_.use_mag && s_.mag_disturbed ? af::kMagDisturbed : 0u);
 }
 
-void AhrsFilter::update_gyro(const Vector3d& gyro_body_rad_s, double dt_s) {
-  // Rest detection, gyro part: deviation from the low-passed rate, and a low-passed rate no
-  // larger than a plausible bias.
+void AhrsFilter::gyro_sample(const Vector3d& gyro_body_rad_s, double dt_s) {
+  // Rest detection, gyro part: deviation from the low-passed rate (checked on every sample; the
+  // low-pass itself runs per correction period).
   if (p_.rest_bias_estimation || p_.mag_disturbance_rejection) {
-    const auto& lp =
-        s_.rest_gyro_lp.step(gyro_body_rad_s.data(), c_.rest, p_.rest_filter_tau_s, dt_s);
-    const Vector3d lp_v(lp[0], lp[1], lp[2]);
-    const double clip = p_.bias_clip_dps * kDegToRad;
-    if ((gyro_body_rad_s - lp_v).squaredNorm() >= sq(p_.rest_th_gyro_dps * kDegToRad) ||
-        lp_v.cwiseAbs().maxCoeff() > clip) {
+    if ((gyro_body_rad_s - eig(s_.rest_gyro_lp.y)).squaredNorm() >=
+        sq(p_.rest_th_gyro_dps * kDegToRad)) {
       s_.rest_s = 0.0;
       s_.rest = false;
     }
+    eig(s_.period.gyro_dt) += gyro_body_rad_s * dt_s;
+    s_.period.gyro_s += dt_s;
   }
   s_.gyro_ms_rad2_s2 +=
       (dt_s * c_.k_acc_rate) * (gyro_body_rad_s.squaredNorm() - s_.gyro_ms_rad2_s2);
   // Strapdown integration: q_gyro <- q_gyro * exp((w - b) dt / 2)
   QuatMap q_gyro(s_.q_gyro_from_body_xyzw.data());
   integrate_gyro(q_gyro, gyro_body_rad_s - eig(s_.bias_rad_s), dt_s);
-  // Uncertainty: the bias uncertainty integrates into both angles.
-  const double drift = s_.bias_sigma_max_rad_s * dt_s;
-  s_.sigma_incl_rad = std::min(s_.sigma_incl_rad + drift, kPi / 2);
-  s_.sigma_heading_rad = std::min(s_.sigma_heading_rad + drift, kPi);
 }
 
-bool AhrsFilter::update_accel(const Vector3d& acc_body_m_s2, double dt_s) {
+void AhrsFilter::accel_sample(const Vector3d& acc_body_m_s2, double dt_s) {
+  State::Period& per = s_.period;
   // Rest detection, accel part.
   if (p_.rest_bias_estimation) {
-    const auto& lp = s_.rest_acc_lp.step(acc_body_m_s2.data(), c_.rest, p_.rest_filter_tau_s, dt_s);
-    if ((acc_body_m_s2 - Vector3d(lp[0], lp[1], lp[2])).squaredNorm() >= sq(p_.rest_th_acc_m_s2)) {
+    if ((acc_body_m_s2 - eig(s_.rest_acc_lp.y)).squaredNorm() >= sq(p_.rest_th_acc_m_s2)) {
       s_.rest_s = 0.0;
       s_.rest = false;
     } else {
       s_.rest_s += dt_s;
       if (s_.rest_s >= p_.rest_min_s) s_.rest = true;
     }
+    eig(per.acc_dt) += acc_body_m_s2 * dt_s;
+    per.acc_s += dt_s;
+  }
+  ++per.acc_samples;
+  // Specific force in the near-inertial frame, averaged over the period there: q_gyro * a.
+  const Vector3d acc_gyro = ConstQuatMap(s_.q_gyro_from_body_xyzw.data()) * acc_body_m_s2;
+  if (p_.acc_reject_m_s2 > 0.0 && s_.acc_lp.running &&
+      (acc_gyro - eig(s_.acc_lp.y)).squaredNorm() > sq(p_.acc_reject_m_s2)) {
+    s_.flags |= attitude_flags::kAccelRejected;  // a tap: left out of the low-pass
+    return;
+  }
+  eig(per.acc_gyro_dt) += acc_gyro * dt_s;
+  per.acc_gyro_s += dt_s;
+}
+
+void AhrsFilter::correction_step() {
+  State::Period per = s_.period;
+  s_.period = State::Period{};
+  const double dt_s = per.dt_s;
+  // Rest detector low-passes on the period's mean gyro and accel; a low-passed rate larger than a
+  // plausible bias is no rest.
+  if (per.gyro_s > 0.0) {
+    const Vector3d mean = eig(per.gyro_dt) / per.gyro_s;
+    const auto& lp = s_.rest_gyro_lp.step(mean.data(), c_.rest, p_.rest_filter_tau_s, per.gyro_s);
+    const double clip = p_.bias_clip_dps * kDegToRad;
+    if (eig(lp).cwiseAbs().maxCoeff() > clip) {
+      s_.rest_s = 0.0;
+      s_.rest = false;
+    }
+  }
+  if (per.acc_s > 0.0) {
+    const Vector3d mean = eig(per.acc_dt) / per.acc_s;
+    s_.rest_acc_lp.step(mean.data(), c_.rest, p_.rest_filter_tau_s, per.acc_s);
+  }
+  // Uncertainty: the bias uncertainty integrates into both angles.
+  const double drift = s_.bias_sigma_max_rad_s * dt_s;
+  s_.sigma_incl_rad = std::min(s_.sigma_incl_rad + drift, kPi / 2);
+  s_.sigma_heading_rad = std::min(s_.sigma_heading_rad + drift, kPi);
+
+  bool inclination_corrected = false;
+  if (per.acc_samples > 0) {
+    if (per.acc_gyro_s > 0.0) {
+      const Vector3d mean = eig(per.acc_gyro_dt) / per.acc_gyro_s;
+      s_.acc_lp.step(mean.data(), c_.acc, p_.tau_acc_s, dt_s);
+    }
+    inclination_corrected = update_inclination(eig(s_.acc_lp.y), dt_s);
   }
 
-  // Specific force in the near-inertial frame, low-passed there: a_lp = LP(q_gyro * a).
-  const ConstQuatMap q_gyro(s_.q_gyro_from_body_xyzw.data());
-  const Vector3d acc_gyro = q_gyro * acc_body_m_s2;
-  const auto& lp_prev = s_.acc_lp.y;
-  const bool tap = p_.acc_reject_m_s2 > 0.0 && s_.acc_lp.running &&
-                   (acc_gyro - Vector3d(lp_prev[0], lp_prev[1], lp_prev[2])).squaredNorm() >
-                       sq(p_.acc_reject_m_s2);
-  if (tap) {
-    s_.flags |= attitude_flags::kAccelRejected;
-  } else {
-    s_.acc_lp.step(acc_gyro.data(), c_.acc, p_.tau_acc_s, dt_s);
+  const bool mag = per.mag_samples > 0;
+  if (mag || inclination_corrected) {
+    const Matrix3d r6 = q_earth6_from_body().toRotationMatrix();
+    if (inclination_corrected && (p_.motion_bias_estimation || p_.rest_bias_estimation))
+      update_bias(r6, dt_s);
+    if (mag) {
+      const double dt_mag_s = per.mag_s;
+      if (needs_update(c_.mag_current.dt_s, dt_mag_s)) set_mag_coefficients(dt_mag_s);
+      const Vector3d mag_earth6 = ConstQuatMap(s_.q_earth6_from_gyro_xyzw.data()) *
+                                  (eig(per.mag_gyro) * (1.0 / per.mag_samples));
+      update_mag(r6, mag_earth6, dt_mag_s);
+    }
   }
-  const auto& lp = s_.acc_lp.y;
+}
 
+bool AhrsFilter::update_inclination(const Vector3d& acc_gyro_lp, double dt_s) {
   // Inclination correction: rotate the filtered "up", seen in the earth6 frame, onto earth up.
   QuatMap q_incl(s_.q_earth6_from_gyro_xyzw.data());
-  Vector3d acc_earth6 = q_incl * Vector3d(lp[0], lp[1], lp[2]);
+  Vector3d acc_earth6 = q_incl * acc_gyro_lp;
   const double acc_norm2 = acc_earth6.squaredNorm();
   if (!(acc_norm2 > 1e-18)) return false;
   acc_earth6 *= 1.0 / std::sqrt(acc_norm2);
@@ -284,10 +332,9 @@ void AhrsFilter::update_bias(const Matrix3d& r_now, double dt_s) {
   s_.bias_sigma_max_rad_s = std::sqrt(p.diagonal().maxCoeff()) * kDegToRad;
 }
 
-void AhrsFilter::update_mag(const Matrix3d& r_earth6_from_body, const Vector3d& mag_body_uT,
+void AhrsFilter::update_mag(const Matrix3d& r_earth6_from_body, const Vector3d& mag_earth6,
                             double dt_mag_s) {
   const double dt_s = dt_mag_s;
-  const Vector3d mag_earth6 = r_earth6_from_body * mag_body_uT;
   // Not the earth field at all: no heading information, no reference learning.
   const double mag_norm_uT = mag_earth6.norm();
   if (mag_norm_uT < p_.mag_earth_min_uT || mag_norm_uT > p_.mag_earth_max_uT) {

@@ -101,6 +101,15 @@ struct AhrsParams {
   // AK8963's fastest rate: only a faster magnetometer (e.g. resampled logs) is grouped.
   double heading_update_period_s = 0.01;
 
+  // Period of the correction step [s]. Every sample is integrated (gyro) and checked (rest
+  // deviations, taps); the accel in the near-inertial frame, the field there and the rest
+  // detector's inputs are averaged over the period, and the low-passes, the inclination
+  // correction, the bias sums and the magnetometer logic run once per period on those averages.
+  // The near-inertial frame moves only with the slow corrections, so averaging there loses no
+  // motion. Raising it costs less per sample; 0 corrects on every sample. 10 ms is the AK8963's
+  // fastest rate and well below every time constant above.
+  double correction_period_s = 0.01;
+
   // Gaps: a step longer than this is not integrated (the attitude is held) [s].
   double max_dt_s = 1.0;
 
@@ -193,6 +202,10 @@ struct AhrsParams {
       "period of the heading step, gain-weighted field averaged over it [s]; raising it costs "
       "less, 0 = every mag sample",
       config::Range{0.0, 1.0});
+    v("correction_period_s", correction_period_s,
+      "period of the correction step (inclination, rest low-passes, mag), inputs averaged in "
+      "the near-inertial frame [s]; raising it costs less, 0 = every sample",
+      config::Range{0.0, 0.1});
     v("max_dt_s", max_dt_s, "longest time step integrated; longer gaps hold the attitude [s]",
       config::Range{1e-4, 1e4});
   }
@@ -217,7 +230,17 @@ class AhrsFilter final : public AttitudeFilter {
     std::array<double, 9> bias_r_dt_sum{};
     std::array<double, 2> bias_correction_sum_rad{};
     double bias_period_s = 0.0;
-    int bias_period_samples = 0;
+    int bias_period_samples = 0;  // correction steps in the current bias period
+    // Over the current correction period: time, samples, and the time-weighted sums of the gyro
+    // rate and accel (body, for the rest detector), the accel in the near-inertial frame (taps
+    // left out), and the plain sum of the field in the near-inertial frame with the mag time.
+    struct Period {
+      double dt_s = 0.0;
+      int samples = 0;
+      Vec3 gyro_dt{}, acc_dt{}, acc_gyro_dt{}, mag_gyro{};
+      double gyro_s = 0.0, acc_s = 0.0, acc_gyro_s = 0.0, mag_s = 0.0;
+      int acc_samples = 0, mag_samples = 0;
+    } period;
     detail::LowPass2<3> rest_gyro_lp;
     detail::LowPass2<3> rest_acc_lp;
     double rest_s = 0.0;
@@ -270,20 +293,27 @@ class AhrsFilter final : public AttitudeFilter {
   Quat q_earth6_from_body() const;
 
  private:
-  void update_gyro(const Eigen::Vector3d& gyro_body_rad_s, double dt_s);
+  // Per sample: integration, rest checks against the low-passes, sums for the period.
+  void gyro_sample(const Eigen::Vector3d& gyro_body_rad_s, double dt_s);
+  void accel_sample(const Eigen::Vector3d& acc_body_m_s2, double dt_s);
+  // Once per correction period, on its averages.
+  void correction_step();
   // Returns false when there was no inclination correction (no usable filtered accel).
-  bool update_accel(const Eigen::Vector3d& acc_body_m_s2, double dt_s);
+  bool update_inclination(const Eigen::Vector3d& acc_gyro_m_s2, double dt_s);
   void update_bias(const Eigen::Matrix3d& r_earth6_from_body, double dt_s);
-  void update_mag(const Eigen::Matrix3d& r_earth6_from_body, const Eigen::Vector3d& mag_body_uT,
+  void update_mag(const Eigen::Matrix3d& r_earth6_from_body, const Eigen::Vector3d& mag_earth6_uT,
                   double dt_s);
   void set_coefficients(double dt_s);
   void set_mag_coefficients(double dt_s);
 
   // Coefficients derived from the parameters and the current sample periods (VQF "coeffs").
   struct Coefficients {
+    // acc and rest are for the correction period: period_n samples, acc.dt_s.
     detail::Butter2 acc, rest;
-    double k_acc_rate = 0.0;  // 1 / tau_acc_s
-    // The bias Kalman step: every bias_n accel samples (period bias_n * acc.dt_s), with the
+    int period_n = 1;
+    double sample_dt_s = 0.0;  // the sample period these coefficients were made for
+    double k_acc_rate = 0.0;   // 1 / tau_acc_s
+    // The bias Kalman step: every bias_n correction steps (period bias_n * acc.dt_s), with the
     // low-pass of R and R b at that period.
     int bias_n = 1;
     detail::Butter2 bias_lp;
