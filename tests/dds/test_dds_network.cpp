@@ -77,14 +77,10 @@ long tx_packets(const std::string& err) {
   return digits.empty() ? -1 : std::stol(digits);
 }
 
-// Multicast discovery (SPDP 239.255.0.1) on the interface named in dds.network_interfaces,
-// no shared memory: the samples cross UDP.
-TEST(DdsNetwork, MulticastDiscoveryOnTheChosenInterfaceInATestNamespace) {
-  if (!can_make_namespaces()) GTEST_SKIP() << "cannot create network namespaces here";
+// Runs the script with this dds section for both processes; checks that the echo got 100
+// consecutive samples and returns the script's stderr (with the tx_packets line).
+std::string exchange_in_namespace(const std::string& dds, int domain) {
   TempDir dir;
-  const int domain = test_domain();
-  const std::string dds = std::string("scope: network\nshared_memory: false\n") +
-                          "network_interfaces: [\"" + kIfAddr + "\"]\n";
   const std::string run_cfg = write_dds_config(dir, "run.yaml", domain, dds);
   const std::string echo_cfg = write_dds_config(dir, "echo.yaml", domain, dds);
   Child ns({"--net", "sh", "-c", namespace_script(dir, run_cfg, echo_cfg, 100)},
@@ -92,28 +88,28 @@ TEST(DdsNetwork, MulticastDiscoveryOnTheChosenInterfaceInATestNamespace) {
   const int rc = ns.wait(60);
   const std::string echo_err = read_text(dir.file("echo.err")),
                     run_err = read_text(dir.file("run.err"));
-  ASSERT_EQ(rc, 0) << ns.err() << "\n--- echo:\n" << echo_err << "\n--- run:\n" << run_err;
+  EXPECT_EQ(rc, 0) << ns.err() << "\n--- echo:\n" << echo_err << "\n--- run:\n" << run_err;
   expect_consecutive(json_lines(read_text(dir.file("echo.out"))), 100);
-  EXPECT_GT(tx_packets(ns.err()), 0) << "nothing was sent on the chosen interface\n" << ns.err();
+  return ns.err();
+}
+
+// Multicast discovery (SPDP 239.255.0.1) on the interface named in dds.network_interfaces,
+// no shared memory: the samples cross UDP.
+TEST(DdsNetwork, MulticastDiscoveryOnTheChosenInterfaceInATestNamespace) {
+  if (!can_make_namespaces()) GTEST_SKIP() << "cannot create network namespaces here";
+  const std::string dds = std::string("scope: network\nshared_memory: false\n") +
+                          "network_interfaces: [\"" + kIfAddr + "\"]\n";
+  const std::string err = exchange_in_namespace(dds, test_domain());
+  EXPECT_GT(tx_packets(err), 0) << "nothing was sent on the chosen interface\n" << err;
 }
 
 // Unicast discovery through dds.network_peers: no multicast at all.
 TEST(DdsNetwork, UnicastPeersWithoutMulticastInATestNamespace) {
   if (!can_make_namespaces()) GTEST_SKIP() << "cannot create network namespaces here";
-  TempDir dir;
-  const int domain = test_domain(3);
   const std::string dds = std::string("scope: network\nshared_memory: false\n") +
                           "network_interfaces: [\"" + kIfAddr + "\"]\n" + "network_peers: [\"" +
                           kIfAddr + "\"]\n";
-  const std::string run_cfg = write_dds_config(dir, "run.yaml", domain, dds);
-  const std::string echo_cfg = write_dds_config(dir, "echo.yaml", domain, dds);
-  Child ns({"--net", "sh", "-c", namespace_script(dir, run_cfg, echo_cfg, 100)},
-           dir.path().string(), {}, kUnshare);
-  const int rc = ns.wait(60);
-  const std::string echo_err = read_text(dir.file("echo.err")),
-                    run_err = read_text(dir.file("run.err"));
-  ASSERT_EQ(rc, 0) << ns.err() << "\n--- echo:\n" << echo_err << "\n--- run:\n" << run_err;
-  expect_consecutive(json_lines(read_text(dir.file("echo.out"))), 100);
+  exchange_in_namespace(dds, test_domain(3));
 }
 
 }  // namespace
