@@ -388,20 +388,22 @@ struct Prepared {
   std::vector<Vector3d> points;  // used for the fit
   std::size_t saturated = 0, moving = 0;
   double radius = 0.0;
+  double motion_threshold = 0.0;  // the one applied (raised from the default if needed)
 };
 
-// Excludes saturated samples and, for an accelerometer, samples in motion.
-Prepared prepare(const SensorData& d, double field, double motion_threshold,
-                 double motion_window_s) {
-  Prepared p;
+// Splits the non-saturated samples into still ones (p.points) and moving ones.
+void split_motion(const SensorData& d, double threshold, double window_s, Prepared& p) {
   std::vector<bool> moving(d.x.size(), false);
-  if (d.sensor == Sensor::kAccel && motion_threshold > 0.0) {
+  if (d.sensor == Sensor::kAccel && threshold > 0.0) {
     calibration::MotionDetectOptions mo;
     mo.rate_hz = d.rate_hz > 0.0 ? d.rate_hz : 50.0;
-    mo.window_s = motion_window_s;
-    mo.threshold = motion_threshold;
+    mo.window_s = window_s;
+    mo.threshold = threshold;
     moving = calibration::detect_motion(d.x, mo);
   }
+  p.points.clear();
+  p.saturated = p.moving = 0;
+  p.motion_threshold = threshold;
   for (std::size_t i = 0; i < d.x.size(); ++i) {
     if (d.saturated[i]) {
       ++p.saturated;
@@ -410,6 +412,45 @@ Prepared prepare(const SensorData& d, double field, double motion_threshold,
     } else {
       p.points.push_back(d.x[i]);
     }
+  }
+}
+
+// Sphere coverage of the points' directions about the centroid of all the samples (a rough
+// centre before any fit; enough to tell a small cap from a tumble).
+double rough_coverage(const std::vector<Vector3d>& points, const Vector3d& centre) {
+  calibration::SensorCalibration c;
+  c.b = centre;
+  return calibration::sphere_coverage(points, c);
+}
+
+// Excludes saturated samples and, for an accelerometer, samples in motion. A hand tumble is
+// rarely still: when the default threshold keeps less than half of the sphere coverage all
+// the samples have (so the fit could not determine the full model), and the user did not set
+// the threshold, it is doubled (up to 40 %) until it does, and the report says so.
+Prepared prepare(const SensorData& d, const std::string& file, double field,
+                 double motion_threshold, bool threshold_given, double motion_window_s) {
+  Prepared p;
+  split_motion(d, motion_threshold, motion_window_s, p);
+  if (d.sensor == Sensor::kAccel && motion_threshold > 0.0 && !threshold_given) {
+    std::vector<Vector3d> all;
+    Vector3d centre = Vector3d::Zero();
+    for (std::size_t i = 0; i < d.x.size(); ++i)
+      if (!d.saturated[i] && d.x[i].allFinite()) all.push_back(d.x[i]), centre += d.x[i];
+    if (!all.empty()) centre /= static_cast<double>(all.size());
+    const double target = 0.5 * rough_coverage(all, centre);
+    const double first = rough_coverage(p.points, centre);
+    double cov = first;
+    for (double th = 2.0 * motion_threshold; cov < target && th <= 0.4 + 1e-12; th *= 2.0) {
+      split_motion(d, th, motion_window_s, p);
+      cov = rough_coverage(p.points, centre);
+    }
+    if (p.motion_threshold != motion_threshold)
+      spdlog::warn(
+          "{}: motion threshold raised from {:.0f} % to {:.0f} %: at {:.0f} % only the still "
+          "samples covering {:.0f} % of the sphere were left (all samples: {:.0f} %); set "
+          "--motion-threshold to choose it yourself",
+          file, 100.0 * motion_threshold, 100.0 * p.motion_threshold, 100.0 * motion_threshold,
+          100.0 * first, 200.0 * target);
   }
   p.radius = field > 0.0 ? field : (d.sensor == Sensor::kAccel ? kG : 0.0);
   return p;
@@ -456,12 +497,13 @@ void register_ellipsoid(CLI::App* parent) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   add_common(cmd, o->c, true);
-  cmd->callback([o] {
+  cmd->callback([o, cmd] {
     check_plot_tool(o->c);
     const SensorData d = load_sensor(o->file, o->c.raw, o->c.sensor, Sensor::kMag, false);
     if (d.sensor == Sensor::kGyro)
       throw Error("ellipsoid: calibrates accel or mag, not the gyro (use gyro-bias/gyro-scale)");
-    const Prepared p = prepare(d, o->field, o->motion, o->motion_window);
+    const bool motion_given = cmd->count("--motion-threshold") > 0;
+    const Prepared p = prepare(d, o->file, o->field, o->motion, motion_given, o->motion_window);
     calibration::EllipsoidFitOptions fo;
     fo.method = calibration::parse_ellipsoid_method(o->method);
     fo.field_radius = p.radius;
@@ -544,6 +586,7 @@ void register_ellipsoid(CLI::App* parent) {
                       {"used", r.used},
                       {"saturated", p.saturated},
                       {"moving", p.moving},
+                      {"motion_threshold", p.motion_threshold},
                       {"rejected", r.rejected},
                       {"norm_before", {{"mean", r.norm_mean_before}, {"std", r.norm_std_before}}},
                       {"norm_after", {{"mean", r.norm_mean_after}, {"std", r.norm_std_after}}},
@@ -582,7 +625,7 @@ void register_minmax(CLI::App* parent) {
   cmd->callback([o] {
     check_plot_tool(o->c);
     const SensorData d = load_sensor(o->file, o->c.raw, o->c.sensor, Sensor::kMag, false);
-    const Prepared p = prepare(d, o->field, 0.0, 0.2);
+    const Prepared p = prepare(d, o->file, o->field, 0.0, true, 0.2);
     calibration::MinMaxOptions mo;
     mo.field_radius = p.radius;
     mo.trim_fraction = o->trim;

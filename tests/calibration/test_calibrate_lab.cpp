@@ -176,8 +176,27 @@ TEST(CalibrateLab, TumbleBestHasTheSmallestNormSpread) {
     if (std::string(sensor) == "accel") {
       EXPECT_EQ(j["saturated"].get<int>(), 24);  // rows at +-32768 in the lab's file
       EXPECT_GT(j["moving"].get<int>(), 0);
+      // The hand tumble is rarely still: at the default 5 % the still samples cover 8 % of the
+      // sphere (80 points, only a diagonal model), so the threshold is raised to 10 % and said.
+      EXPECT_DOUBLE_EQ(j["motion_threshold"].get<double>(), 0.1);
+      EXPECT_EQ(j["model"], "full");
+      EXPECT_GT(j["used"].get<int>(), 400);
+      EXPECT_GT(j["coverage"].get<double>(), 0.5);
+      EXPECT_NE(r.err.find("motion threshold raised from 5 % to 10 %"), std::string::npos) << r.err;
     }
   }
+}
+
+// A threshold the user gives is kept even where it leaves a weak fit (which then says so).
+TEST(CalibrateLab, GivenMotionThresholdIsKept) {
+  const auto r = run_ahrs({"calibrate", "ellipsoid", lab("part8_tumble_accel_3min.csv"), "--sensor",
+                           "accel", "--motion-threshold", "0.05", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_DOUBLE_EQ(j["motion_threshold"].get<double>(), 0.05);
+  EXPECT_EQ(j["model"], "diagonal");
+  EXPECT_EQ(r.err.find("motion threshold raised"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("full model not determined"), std::string::npos) << r.err;
 }
 
 }  // namespace
