@@ -147,7 +147,7 @@ void run_pipeline_command(const RunOptions& o, const char* what) {
 
   PipelineOptions po;
   po.speed = cfg.run.speed;
-  po.pace = source_is_paced(cfg.run.driver);
+  po.pace = source_is_paced(cfg);
   po.duration_s = cfg.run.duration_s;
   spdlog::info("{}: driver {}, filter {} ({}), speed {}, refits {}, output {}", what,
                cfg.run.driver, filter->name(), cfg.fusion.use_mag ? "9D" : "6D",

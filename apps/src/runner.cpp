@@ -89,8 +89,9 @@ std::unique_ptr<drivers::SampleSource> make_source(const AppConfig& cfg, const R
   throw Error("run.driver: unknown driver '" + cfg.run.driver + "'");
 }
 
-bool source_is_paced(const std::string& driver) {
-  return driver == "sim" || driver == "replay";
+bool source_is_paced(const AppConfig& cfg) {
+  const std::string& d = cfg.run.driver;
+  return d == "sim" || d == "replay" || (d == "mpu9250" && cfg.mpu9250.bus == "emulator");
 }
 
 void PrintSink::on_attitude(const AttitudeRecord& a, const ImuSample& calibrated) {

@@ -47,9 +47,10 @@ calibration::ImuCalibration load_calibration_or_identity(const std::string& path
 // The sample source named by cfg.run.driver: "sim" (cfg.sim), "replay" (cfg.run.log, any
 // format open_log reads). Throws Error for a replay without a log.
 std::unique_ptr<drivers::SampleSource> make_source(const AppConfig& cfg, const RawOptions& raw);
-// True for sources that the pipeline paces itself (sim, replay); a hardware driver blocks in
-// next() until its sample is due.
-bool source_is_paced(const std::string& driver);
+// True for sources that the pipeline paces itself (sim, replay, and the mpu9250 driver on the
+// register-level emulator, whose clock is simulated); a driver on a real bus blocks in next()
+// until its sample is due.
+bool source_is_paced(const AppConfig& cfg);
 
 // Sinks shared by `ahrs run` and `ahrs record` (publisher thread).
 // Prints the attitude `rate_hz` times per second of sensor time on stderr, with the error

@@ -149,6 +149,20 @@ TEST(Mpu9250Cli, RunAtOneKilohertzRecoversTheTruth) {
     EXPECT_LT(rms, 3.0);
     std::printf("ahrs run, emulator %s at 1 kHz: %.0f samples in %.3f s, rms error %.3f deg\n",
                 interface, p.at("samples_out").get<double>(), sensor_s, rms);
+
+    // The same live-paced on the pipeline's threads (driver thread polling the emulator in real
+    // time, queues between the stages): every sample of 3 s arrives, none dropped.
+    const auto live = run_ahrs(
+        {"run", "--config", cfg, "--speed", "1", "--duration", "3", "--quiet", "--json"}, 60.0);
+    ASSERT_EQ(live.exit_code, 0) << live.err;
+    const auto jl = nlohmann::json::parse(live.out);
+    const auto& pl = jl.at("pipeline");
+    EXPECT_NEAR(pl.at("samples_out").get<double>(), 3000.0, 2.0);
+    EXPECT_EQ(pl.at("samples_in"), pl.at("samples_out"));
+    EXPECT_EQ(pl.at("input_drops"), 0);
+    EXPECT_EQ(pl.at("output_drops"), 0);
+    EXPECT_GT(pl.at("wall_s").get<double>(), 2.9);  // really paced, not as fast as possible
+    EXPECT_LT(jl.at("rmse").at("total_deg").get<double>(), 3.0);
   }
 }
 
