@@ -591,7 +591,7 @@ dds:
   # DDS domain; only participants in the same domain meet [range 0.0 .. 232.0]
   domain_id: 0
 
-  # discovery scope: localhost (UDP on 127.0.0.1, unicast discovery, no multicast; plus shared memory if shared_memory is on) or network (UDP on network_interfaces, multicast discovery unless network_peers is set) (localhost | network)
+  # discovery scope: localhost (UDP on 127.0.0.1, unicast discovery, no multicast; plus shared memory if shared_memory is on) or network (UDP on network_interfaces; multicast discovery unless network_peers or a discovery server is set) (localhost | network)
   scope: "localhost"
 
   # Fast DDS XML QoS profiles (empty: the shipped config/dds/ahrs_qos.xml, compiled in)
@@ -608,6 +608,12 @@ dds:
 
   # network scope: unicast discovery peers (IPv4 addresses; empty: multicast discovery)
   network_peers: []
+
+  # network scope: act as a Fast DDS discovery server listening on this IPv4:port (server id 0; empty: no)
+  discovery_server_listen: ""
+
+  # network scope: discover through the Fast DDS discovery server (id 0) at this IPv4:port, no multicast (empty: no); `fastdds discovery -i 0 -l IP -p PORT` or another ahrs with discovery_server_listen can be the server
+  discovery_server: ""
 
   # also offer Fast DDS's shared-memory transport (off: with Fast DDS 2.9.1 a subscriber restarted after a kill -9 can stop receiving, and it was not faster here; docs/dds.md)
   shared_memory: false

@@ -6,6 +6,8 @@
 
 #include <filesystem>
 
+#include "ahrs/core/error.hpp"
+#include "ahrs/drivers/dds/participant.hpp"
 #include "dds_fixtures.hpp"
 #include "dds_test_util.hpp"
 
@@ -79,10 +81,13 @@ long tx_packets(const std::string& err) {
 
 // Runs the script with this dds section for both processes; checks that the echo got 100
 // consecutive samples and returns the script's stderr (with the tx_packets line).
-std::string exchange_in_namespace(const std::string& dds, int domain) {
+// (echo_dds: the echo's own dds section where it differs from the publisher's.)
+std::string exchange_in_namespace(const std::string& dds, int domain,
+                                  const std::string& echo_dds = "") {
   TempDir dir;
   const std::string run_cfg = write_dds_config(dir, "run.yaml", domain, dds);
-  const std::string echo_cfg = write_dds_config(dir, "echo.yaml", domain, dds);
+  const std::string echo_cfg =
+      write_dds_config(dir, "echo.yaml", domain, echo_dds.empty() ? dds : echo_dds);
   Child ns({"--net", "sh", "-c", namespace_script(dir, run_cfg, echo_cfg, 100)},
            dir.path().string(), {}, kUnshare);
   const int rc = ns.wait(60);
@@ -110,6 +115,38 @@ TEST(DdsNetwork, UnicastPeersWithoutMulticastInATestNamespace) {
                           "network_interfaces: [\"" + kIfAddr + "\"]\n" + "network_peers: [\"" +
                           kIfAddr + "\"]\n";
   exchange_in_namespace(dds, test_domain(3));
+}
+
+// Fast DDS discovery-server protocol: `ahrs run` is the server, `ahrs echo` a client that
+// knows only the server's address (no multicast, no peers list).
+TEST(DdsNetwork, DiscoveryServerInATestNamespace) {
+  if (!can_make_namespaces()) GTEST_SKIP() << "cannot create network namespaces here";
+  const std::string base = std::string("scope: network\nshared_memory: false\n") +
+                           "network_interfaces: [\"" + kIfAddr + "\"]\n";
+  const std::string server = std::string(kIfAddr) + ":11811";
+  exchange_in_namespace(base + "discovery_server_listen: \"" + server + "\"\n", test_domain(5),
+                        base + "discovery_server: \"" + server + "\"\n");
+}
+
+TEST(DdsNetwork, DiscoveryServerAddressIsCheckedAndNamed) {
+  DdsParams p;
+  p.scope = "network";
+  p.discovery_server = "10.0.0.1";
+  try {
+    participant_qos(p, "t");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("dds.discovery_server: '10.0.0.1' is not IPv4:port"),
+              std::string::npos)
+        << e.what();
+  }
+  p.discovery_server = "10.0.0.1:11811";
+  const auto qos = participant_qos(p, "t");
+  const auto& d = qos.wire_protocol().builtin.discovery_config;
+  EXPECT_EQ(d.discoveryProtocol, eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT);
+  ASSERT_EQ(d.m_DiscoveryServers.size(), 1u);
+  p.discovery_server_listen = "10.0.0.1:11811";
+  EXPECT_THROW(participant_qos(p, "t"), Error);  // both set
 }
 
 }  // namespace

@@ -1,10 +1,12 @@
 // Participant set-up: profiles, then transports for the discovery scope, then security.
 #include "ahrs/drivers/dds/participant.hpp"
 
+#include <cstdlib>
 #include <filesystem>
 #include <mutex>
 #include <set>
 
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -36,6 +38,17 @@ Locator_t udp_locator(const std::string& ipv4, std::uint32_t port, const std::st
     throw Error(what + ": '" + ipv4 + "' is not an IPv4 address");
   loc.port = port;
   return loc;
+}
+
+// "a.b.c.d:port" -> a UDPv4 locator; errors name the key.
+Locator_t udp_locator_with_port(const std::string& text, const std::string& key) {
+  const auto colon = text.rfind(':');
+  const std::string port_text = colon == std::string::npos ? "" : text.substr(colon + 1);
+  char* end = nullptr;
+  const unsigned long port = port_text.empty() ? 0 : std::strtoul(port_text.c_str(), &end, 10);
+  if (port_text.empty() || *end != '\0' || port == 0 || port > 65535)
+    throw Error(key + ": '" + text + "' is not IPv4:port (e.g. 127.0.0.1:11811)");
+  return udp_locator(text.substr(0, colon), static_cast<std::uint32_t>(port), key);
 }
 
 std::string file_uri(const std::string& path, const char* key) {
@@ -140,6 +153,28 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
         builtin.initialPeersList.push_back(udp_locator(peer, 0, "dds.network_peers"));
     }
     // else: the standard SPDP multicast (239.255.0.1) on the chosen interfaces.
+    if (!params.discovery_server_listen.empty() || !params.discovery_server.empty()) {
+      if (!params.discovery_server_listen.empty() && !params.discovery_server.empty())
+        throw Error("dds.discovery_server_listen and dds.discovery_server: set one, not both");
+      eprosima::fastrtps::rtps::GuidPrefix_t server_prefix;
+      eprosima::fastdds::rtps::get_server_client_default_guidPrefix(0, server_prefix);
+      auto& discovery = builtin.discovery_config;
+      builtin.initialPeersList.clear();
+      builtin.metatrafficUnicastLocatorList.clear();
+      if (!params.discovery_server_listen.empty()) {
+        discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SERVER;
+        qos.wire_protocol().prefix = server_prefix;
+        builtin.metatrafficUnicastLocatorList.push_back(
+            udp_locator_with_port(params.discovery_server_listen, "dds.discovery_server_listen"));
+      } else {
+        discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+        eprosima::fastdds::rtps::RemoteServerAttributes server;
+        server.guidPrefix = server_prefix;
+        server.metatrafficUnicastLocatorList.push_back(
+            udp_locator_with_port(params.discovery_server, "dds.discovery_server"));
+        discovery.m_DiscoveryServers.push_back(server);
+      }
+    }
   } else {
     throw Error("dds.scope: '" + params.scope + "' is not one of: localhost, network");
   }

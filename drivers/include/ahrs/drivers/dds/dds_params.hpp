@@ -40,6 +40,10 @@ struct DdsParams {
   int localhost_participants = 32;
   std::vector<std::string> network_interfaces;
   std::vector<std::string> network_peers;
+  // Fast DDS discovery-server protocol (network scope): be the server on this address:port,
+  // or be a client of the server at that address:port. Both empty: not used.
+  std::string discovery_server_listen;
+  std::string discovery_server;
   // Off by default: Fast DDS 2.9.1's shared-memory transport does not survive a subscriber
   // killed mid-stream (docs/dds.md, "Shared memory and data-sharing").
   bool shared_memory = false;
@@ -53,9 +57,8 @@ struct DdsParams {
       config::Range{0, 232});
     v("scope", scope,
       "discovery scope: localhost (UDP on 127.0.0.1, unicast discovery, no multicast; plus "
-      "shared memory if shared_memory is on) or network (UDP on network_interfaces, multicast "
-      "discovery unless "
-      "network_peers is set)",
+      "shared memory if shared_memory is on) or network (UDP on network_interfaces; multicast "
+      "discovery unless network_peers or a discovery server is set)",
       config::Choices{{"localhost", "network"}});
     v("profiles_file", profiles_file,
       "Fast DDS XML QoS profiles (empty: the shipped config/dds/ahrs_qos.xml, compiled in)");
@@ -68,6 +71,13 @@ struct DdsParams {
       "network scope: IPv4 addresses of the interfaces to use (empty: all)");
     v("network_peers", network_peers,
       "network scope: unicast discovery peers (IPv4 addresses; empty: multicast discovery)");
+    v("discovery_server_listen", discovery_server_listen,
+      "network scope: act as a Fast DDS discovery server listening on this IPv4:port (server "
+      "id 0; empty: no)");
+    v("discovery_server", discovery_server,
+      "network scope: discover through the Fast DDS discovery server (id 0) at this IPv4:port, "
+      "no multicast (empty: no); `fastdds discovery -i 0 -l IP -p PORT` or another ahrs with "
+      "discovery_server_listen can be the server");
     v("shared_memory", shared_memory,
       "also offer Fast DDS's shared-memory transport (off: with Fast DDS 2.9.1 a subscriber "
       "restarted after a kill -9 can stop receiving, and it was not faster here; docs/dds.md)");
