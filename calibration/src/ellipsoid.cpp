@@ -287,11 +287,11 @@ void normal_equations(Model m, const GeoState& s, const Points& p, const std::ve
     B.col(k) = J;
     g += e * J;
     if (++k == kBlock) {
-      H.noalias() += B * B.transpose();
+      H.noalias() += B.lazyProduct(B.transpose());
       k = 0;
     }
   }
-  if (k > 0) H.noalias() += B.leftCols(k) * B.leftCols(k).transpose();
+  if (k > 0) H.noalias() += B.leftCols(k).lazyProduct(B.leftCols(k).transpose());
   JtJ = H.topLeftCorner(np, np);
   Jte = g.head(np);
 }

@@ -127,6 +127,10 @@ dds::DdsParams params(Transport t, int domain) {
   p.enabled = true;
   p.domain_id = domain;
   p.shared_memory = t != Transport::kUdp;
+  // Fast DDS numbers the participants of one process upwards and never reuses an id, and the
+  // localhost scope probes ids 0..localhost_participants-1: with --benchmark_repetitions this
+  // process creates up to 4 per repetition, so probe the whole range.
+  p.localhost_participants = 120;
   return p;
 }
 
