@@ -33,9 +33,10 @@
          2.9.1 a data-sharing reader killed while it holds its notification mutex makes the
          writer's heartbeat thread throw boost::interprocess_exception ("owner died without
          unlocking?") and terminate the publishing process (reproduced about 1 kill in 6 by
-         DdsFaults.KilledAndRestartedSubscriber...). The shared-memory transport carries the
-         samples instead and survives a killed reader. Turn it on in your own profiles file
-         (dds.profiles_file) only where no subscriber can die. -->
+         DdsFaults.KilledAndRestartedSubscriber...). The samples go by UDP on 127.0.0.1 (the
+         shared-memory transport is off too by default, dds.shared_memory; docs/dds.md). Turn
+         data-sharing on in your own profiles file (dds.profiles_file) only where no subscriber
+         can die. -->
     <data_writer profile_name="ahrs.writer.ahrs/attitude">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>

@@ -145,23 +145,18 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
   } else if (params.scope == "network") {
     udp->interfaceWhiteList = params.network_interfaces;
     for (const auto& a : params.network_interfaces) udp_locator(a, 0, "dds.network_interfaces");
-    if (!params.network_peers.empty()) {
-      // Unicast discovery: no multicast, peers probed at participant ids 0..N-1.
-      udp->maxInitialPeersRange = static_cast<std::uint32_t>(params.localhost_participants);
-      builtin.metatrafficUnicastLocatorList.push_back(udp_locator("0.0.0.0", 0, "network"));
-      for (const auto& peer : params.network_peers)
-        builtin.initialPeersList.push_back(udp_locator(peer, 0, "dds.network_peers"));
-    }
-    // else: the standard SPDP multicast (239.255.0.1) on the chosen interfaces.
-    if (!params.discovery_server_listen.empty() || !params.discovery_server.empty()) {
-      if (!params.discovery_server_listen.empty() && !params.discovery_server.empty())
-        throw Error("dds.discovery_server_listen and dds.discovery_server: set one, not both");
+    const bool listen = !params.discovery_server_listen.empty();
+    const bool client = !params.discovery_server.empty();
+    if (int(listen) + int(client) + int(!params.network_peers.empty()) > 1)
+      throw Error(
+          "dds.network_peers, dds.discovery_server_listen and dds.discovery_server: set at most "
+          "one");
+    if (listen || client) {
+      // Fast DDS discovery-server protocol (server id 0): no multicast, no peers list.
       eprosima::fastrtps::rtps::GuidPrefix_t server_prefix;
       eprosima::fastdds::rtps::get_server_client_default_guidPrefix(0, server_prefix);
       auto& discovery = builtin.discovery_config;
-      builtin.initialPeersList.clear();
-      builtin.metatrafficUnicastLocatorList.clear();
-      if (!params.discovery_server_listen.empty()) {
+      if (listen) {
         discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SERVER;
         qos.wire_protocol().prefix = server_prefix;
         builtin.metatrafficUnicastLocatorList.push_back(
@@ -174,7 +169,14 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
             udp_locator_with_port(params.discovery_server, "dds.discovery_server"));
         discovery.m_DiscoveryServers.push_back(server);
       }
+    } else if (!params.network_peers.empty()) {
+      // Unicast discovery: no multicast, peers probed at participant ids 0..N-1.
+      udp->maxInitialPeersRange = static_cast<std::uint32_t>(params.localhost_participants);
+      builtin.metatrafficUnicastLocatorList.push_back(udp_locator("0.0.0.0", 0, "network"));
+      for (const auto& peer : params.network_peers)
+        builtin.initialPeersList.push_back(udp_locator(peer, 0, "dds.network_peers"));
     }
+    // else: the standard SPDP multicast (239.255.0.1) on the chosen interfaces.
   } else {
     throw Error("dds.scope: '" + params.scope + "' is not one of: localhost, network");
   }
