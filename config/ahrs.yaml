@@ -391,11 +391,11 @@ fusion:
     # strongest field accepted as the earth field [uT]; raising it lets more disturbances in [range 0.0 .. 1e+06]
     mag_earth_max_uT: 70.0
 
-    # period of the heading step, gain-weighted field averaged over it [s]; raising it costs less, 0 = every mag sample [range 0.0 .. 1.0]
-    heading_update_period_s: 0.01
+    # period of the magnetometer step (disturbance check, heading), field averaged in the near-inertial frame over it [s]; raising it costs less, 0 = every correction period [range 0.0 .. 1.0]
+    mag_update_period_s: 0.04
 
     # period of the correction step (inclination, rest low-passes, mag), inputs averaged in the near-inertial frame [s]; raising it costs less, 0 = every sample [range 0.0 .. 0.1]
-    correction_period_s: 0.01
+    correction_period_s: 0.02
 
     # longest time step integrated; longer gaps hold the attitude [s] [range 1e-04 .. 10000.0]
     max_dt_s: 1.0

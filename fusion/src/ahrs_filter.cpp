@@ -102,6 +102,8 @@ void AhrsFilter::set_coefficients(double dt_s) {
   c_.sample_dt_s = dt_s;
   c_.k_acc_rate = 1.0 / p_.tau_acc_s;
   c_.bias_n = static_cast<int>(std::min(n, 1e9));
+  const double mag_n = std::max(1.0, std::round(p_.mag_update_period_s / period_dt_s));
+  c_.mag_period_n = static_cast<int>(std::min(mag_n, 1e9));
   c_.bias_lp = bias_lp;
   // Bias Kalman filter: the variance grows by (0.1 deg/s)^2 per forgetting time; measurement
   // noise chosen so that the steady-state variance is sigma^2 (VQF eq. 30) whatever the period.
@@ -119,10 +121,7 @@ void AhrsFilter::set_mag_coefficients(double dt_s) {
   c_.mag_current = current;
   c_.k_mag = gain_from_tau(p_.tau_mag_s, dt_s);
   c_.k_mag_ref = gain_from_tau(p_.mag_ref_tau_s, dt_s);
-  const double n = std::max(1.0, std::round(p_.heading_update_period_s / dt_s));
-  c_.heading_n = static_cast<int>(std::min(n, 1e9));
-  c_.k_mag_period = gain_from_tau(p_.tau_mag_s, n * dt_s);
-  c_.bias_v_mag_dps2 = sq(0.1) * n * dt_s / p_.bias_forgetting_time_s;
+  c_.bias_v_mag_dps2 = sq(0.1) * dt_s / p_.bias_forgetting_time_s;
   const double p_mag = sq(p_.bias_sigma_mag_dps);
   c_.bias_mag_w = p_mag > 0.0 ? sq(p_mag) / c_.bias_v_mag_dps2 + p_mag : -1.0;
 }
@@ -136,14 +135,22 @@ void AhrsFilter::update(const ImuSample& s) {
   if (dt_s <= 0.0) {
     // First sample or a gap: only the clock is set, and nothing from before it is averaged
     // with what follows. Skipped samples (< 0) leave everything as it was.
-    if (dt_s == 0.0) s_.period = State::Period{};
+    if (dt_s == 0.0) {
+      s_.period = State::Period{};
+      s_.mag_period = State::MagPeriod{};
+    }
     return;
   }
   if (needs_update(c_.sample_dt_s, dt_s)) set_coefficients(dt_s);
 
   if (s.has(kHasGyro)) gyro_sample(eig(s.gyro_rad_s), dt_s);
   if (s.has(kGyroSaturated)) s_.flags |= af::kDegraded;
+  // The very first accel closes its period at once, so the start does not wait a full period
+  // with the initial error (with a mag, the first heading step runs there too). Only the accel
+  // decides: the periods, hence the inclination, are the same with and without a mag.
+  bool first = false;
   if (s.has(kHasAccel) && !zero3(s.accel_m_s2)) {
+    first = !s_.acc_lp.running && s_.acc_lp.warmup_s == 0.0;
     accel_sample(eig(s.accel_m_s2), dt_s);
   } else {
     s_.flags |= af::kAccelIgnored;
@@ -151,14 +158,21 @@ void AhrsFilter::update(const ImuSample& s) {
   State::Period& per = s_.period;
   if (usable_mag(s, p_.use_mag)) {
     // The field in the near-inertial frame, where the earth field is constant.
-    const Vector3d mag_gyro = ConstQuatMap(s_.q_gyro_from_body_xyzw.data()) * eig(s.mag_uT);
-    eig(per.mag_gyro) += mag_gyro;
-    per.mag_s += admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
-    ++per.mag_samples;
+    State::MagPeriod& mp = s_.mag_period;
+    eig(mp.mag_gyro) += ConstQuatMap(s_.q_gyro_from_body_xyzw.data()) * eig(s.mag_uT);
+    mp.mag_s += admit_mag(s, s_.clock, dt_s, p_.max_dt_s);
+    ++mp.mag_samples;
     s_.flags |= af::kMagUsed;
+    // The first field after the first accel (a slower mag starts later) sets the heading at
+    // once instead of at the end of the period. The periods stay as they are, so the
+    // inclination is the same with and without a mag.
+    if (s_.k_mag_init == 1.0 && !first && (s_.acc_lp.running || s_.acc_lp.warmup_s > 0.0)) {
+      mag_step_on_period(q_earth6_from_body().toRotationMatrix());
+      mp = State::MagPeriod{};
+    }
   }
   per.dt_s += dt_s;
-  if (++per.samples >= c_.period_n) correction_step();
+  if (++per.samples >= c_.period_n || first) correction_step();
 
   const bool starting = !s_.acc_lp.running || (p_.use_mag && s_.k_mag_init != 0.0);
   s_.flags = (s_.flags & ~(af::kInitialising | af::kRest | af::kMagDisturbed)) |
@@ -180,9 +194,10 @@ void AhrsFilter::gyro_sample(const Vector3d& gyro_body_rad_s, double dt_s) {
   }
   s_.gyro_ms_rad2_s2 +=
       (dt_s * c_.k_acc_rate) * (gyro_body_rad_s.squaredNorm() - s_.gyro_ms_rad2_s2);
-  // Strapdown integration: q_gyro <- q_gyro * exp((w - b) dt / 2)
+  // Strapdown integration: q_gyro <- q_gyro * exp((w - b) dt / 2), renormalised once per
+  // correction period.
   QuatMap q_gyro(s_.q_gyro_from_body_xyzw.data());
-  integrate_gyro(q_gyro, gyro_body_rad_s - eig(s_.bias_rad_s), dt_s);
+  integrate_gyro_unnormalized(q_gyro, gyro_body_rad_s - eig(s_.bias_rad_s), dt_s);
 }
 
 void AhrsFilter::accel_sample(const Vector3d& acc_body_m_s2, double dt_s) {
@@ -212,8 +227,9 @@ void AhrsFilter::accel_sample(const Vector3d& acc_body_m_s2, double dt_s) {
 }
 
 void AhrsFilter::correction_step() {
-  State::Period per = s_.period;
-  s_.period = State::Period{};
+  const State::Period& per = s_.period;
+  QuatMap q_gyro(s_.q_gyro_from_body_xyzw.data());
+  renormalize(q_gyro);
   const double dt_s = per.dt_s;
   // Rest detector low-passes on the period's mean gyro and accel; a low-passed rate larger than a
   // plausible bias is no rest.
@@ -244,19 +260,28 @@ void AhrsFilter::correction_step() {
     inclination_corrected = update_inclination(eig(s_.acc_lp.y), dt_s);
   }
 
-  const bool mag = per.mag_samples > 0;
+  // The mag step closes its period every mag_period_n correction steps, and on every one during
+  // the fast start (k_mag_init), so the start converges as fast as with a short period.
+  State::MagPeriod& mp = s_.mag_period;
+  const bool mag_step = ++mp.periods >= c_.mag_period_n || s_.k_mag_init != 0.0;
+  const bool mag = mag_step && mp.mag_samples > 0;
   if (mag || inclination_corrected) {
     const Matrix3d r6 = q_earth6_from_body().toRotationMatrix();
     if (inclination_corrected && (p_.motion_bias_estimation || p_.rest_bias_estimation))
       update_bias(r6, dt_s);
-    if (mag) {
-      const double dt_mag_s = per.mag_s;
-      if (needs_update(c_.mag_current.dt_s, dt_mag_s)) set_mag_coefficients(dt_mag_s);
-      const Vector3d mag_earth6 = ConstQuatMap(s_.q_earth6_from_gyro_xyzw.data()) *
-                                  (eig(per.mag_gyro) * (1.0 / per.mag_samples));
-      update_mag(r6, mag_earth6, dt_mag_s);
-    }
+    if (mag) mag_step_on_period(r6);
   }
+  if (mag_step) mp = State::MagPeriod{};
+  s_.period = State::Period{};
+}
+
+void AhrsFilter::mag_step_on_period(const Matrix3d& r_earth6_from_body) {
+  const State::MagPeriod& mp = s_.mag_period;
+  const double dt_mag_s = mp.mag_s;
+  if (needs_update(c_.mag_current.dt_s, dt_mag_s)) set_mag_coefficients(dt_mag_s);
+  const Vector3d mag_earth6 =
+      ConstQuatMap(s_.q_earth6_from_gyro_xyzw.data()) * (eig(mp.mag_gyro) * (1.0 / mp.mag_samples));
+  update_mag(r_earth6_from_body, mag_earth6, dt_mag_s);
 }
 
 bool AhrsFilter::update_inclination(const Vector3d& acc_gyro_lp, double dt_s) {
@@ -391,7 +416,7 @@ void AhrsFilter::update_mag(const Matrix3d& r_earth6_from_body, const Vector3d& 
     }
   }
 
-  // This sample's gain: 0 while a disturbance is rejected, reduced after the longest rejection.
+  // This step's gain: 0 while a disturbance is rejected, reduced after the longest rejection.
   double k = c_.k_mag;
   if (p_.mag_disturbance_rejection) {
     if (s_.mag_disturbed) {
@@ -405,39 +430,22 @@ void AhrsFilter::update_mag(const Matrix3d& r_earth6_from_body, const Vector3d& 
       s_.mag_reject_s = std::max(s_.mag_reject_s - p_.mag_rejection_factor * dt_s, 0.0);
     }
   }
-  // Fast start: gain at least 1/N for the N-th mag sample, until that falls below dt / tau.
+  // Fast start: gain at least 1/N for the N-th mag step, until that falls below dt / tau.
   if (s_.k_mag_init != 0.0) {
     k = std::max(k, s_.k_mag_init);
     s_.k_mag_init = s_.k_mag_init / (s_.k_mag_init + 1.0);
     if (s_.k_mag_init * p_.tau_mag_s < dt_s) s_.k_mag_init = 0.0;
   }
-  s_.heading_full_gain = s_.heading_full_gain && k == c_.k_mag && !s_.rest && !s_.mag_disturbed &&
-                         s_.mag_reject_s == 0.0 && s_.k_mag_init == 0.0;
-
-  // Over the heading period: sum of k * horizontal field, and the combined gain 1 - prod(1 - k)
-  // (k applied sample by sample to a constant heading error gives exactly that).
-  s_.heading_k_field_sum_uT[0] += k * mag_earth6.x();
-  s_.heading_k_field_sum_uT[1] += k * mag_earth6.y();
-  s_.heading_keep *= 1.0 - k;
-  s_.heading_period_s += dt_s;
-  if (++s_.heading_period_samples < c_.heading_n) return;
-  const double k_step = 1.0 - s_.heading_keep;
-  const double hx = s_.heading_k_field_sum_uT[0], hy = s_.heading_k_field_sum_uT[1];
-  const double period_s = s_.heading_period_s;
-  const bool full_gain = s_.heading_full_gain;
-  s_.heading_k_field_sum_uT = {0.0, 0.0};
-  s_.heading_keep = 1.0;
-  s_.heading_period_s = 0.0;
-  s_.heading_period_samples = 0;
-  s_.heading_full_gain = true;
-  if (!(k_step > 0.0) || (hx == 0.0 && hy == 0.0)) return;
+  const bool full_gain = k == c_.k_mag && !s_.rest && !s_.mag_disturbed && s_.mag_reject_s == 0.0 &&
+                         s_.k_mag_init == 0.0;
+  if (!(k > 0.0) || (mag_earth6.x() == 0.0 && mag_earth6.y() == 0.0)) return;
 
   // Heading disagreement: the horizontal field should point north (+y in ENU).
-  const double err = wrap_pi(std::atan2(hx, hy) - s_.delta_rad);
+  const double err = wrap_pi(std::atan2(mag_earth6.x(), mag_earth6.y()) - s_.delta_rad);
   s_.last_mag_error_rad = err;
   // delta <- delta + k * err (first-order filter about earth up)
-  s_.delta_rad = wrap_pi(s_.delta_rad + k_step * err);
-  s_.sigma_heading_rad += k_step * (1.0 * kDegToRad - s_.sigma_heading_rad);
+  s_.delta_rad = wrap_pi(s_.delta_rad + k * err);
+  s_.sigma_heading_rad += k * (1.0 * kDegToRad - s_.sigma_heading_rad);
 
   // 9D vertical bias: the heading correction rate c = k err / dt cancels the heading drift of
   // the 6D attitude, c ~ -LP((R (b_true - b)))_up, with LP the first-order response of the
@@ -446,7 +454,7 @@ void AhrsFilter::update_mag(const Matrix3d& r_earth6_from_body, const Vector3d& 
     Eigen::Map<Vector3d> bias(s_.bias_rad_s.data());
     const Vector3d r_up = r_earth6_from_body.row(2).transpose();
     const double rb_up = r_up.dot(bias);
-    const double kl = c_.k_mag_period;
+    const double kl = c_.k_mag;
     Eigen::Map<Vector3d> r_lp(s_.mag_r_lp.data());
     if (!s_.mag_lp_started) {
       r_lp = r_up;
@@ -458,8 +466,7 @@ void AhrsFilter::update_mag(const Matrix3d& r_earth6_from_body, const Vector3d& 
     }
     if (full_gain) {
       const double clip = p_.bias_clip_dps * kDegToRad;
-      const double e =
-          std::clamp(s_.mag_rb_lp - k_step * err / period_s - r_lp.dot(bias), -clip, clip);
+      const double e = std::clamp(s_.mag_rb_lp - k * err / dt_s - r_lp.dot(bias), -clip, clip);
       Eigen::Map<Matrix3d> p(s_.bias_p_dps2.data());
       const Vector3d pht = p * r_lp;
       const Vector3d kg = pht / (r_lp.dot(pht) + c_.bias_mag_w);

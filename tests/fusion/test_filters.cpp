@@ -51,6 +51,35 @@ TEST(FilterStartup, ConvergesFromAnyAttitudeWithinTwoSeconds) {
   }
 }
 
+// The default filter corrects on periods (20 ms, the mag every 40 ms) but not at the start: the
+// first accel sample and the first field (here 100 Hz against 1 kHz, so it comes later) set the
+// attitude at once. 15 ms in, before the first full period, it is already close.
+TEST(FilterStartup, AhrsFirstSamplesSetTheAttitudeAtOnce) {
+  const double attitudes[][3] = {{0, 0, 120}, {30, -20, -150}, {-160, 40, 60}};
+  for (const auto& a : attitudes) {
+    drivers::SimParams p;
+    p.rate_hz = 1000.0;
+    p.duration_s = 0.5;
+    p.motion.kind = "static";
+    p.motion.initial_roll_deg = a[0];
+    p.motion.initial_pitch_deg = a[1];
+    p.motion.initial_yaw_deg = a[2];
+    p.mag.rate_hz = 100.0;
+    const auto samples = simulate(p);
+    auto f = make("ahrs", true);
+    ASSERT_FALSE(samples[0].has(kHasMag) && samples[1].has(kHasMag));
+    for (const auto& s : samples) {
+      f->update(s);
+      if (s.t_ns >= samples[0].t_ns + ns_from_seconds(0.015)) {
+        const auto e = error_of(*f, s);
+        EXPECT_LT(e.inclination, 1.5 * kDeg) << a[0] << " " << a[1] << " " << a[2];
+        EXPECT_LT(e.total, 3.0 * kDeg) << a[0] << " " << a[1] << " " << a[2];
+        break;
+      }
+    }
+  }
+}
+
 // A wrong state (attitude off by 150 deg, e.g. a stale restore) is corrected while running.
 TEST(FilterStartup, RecoversFromAWrongAttitude) {
   for (const auto& name : all_filters()) {

@@ -8,8 +8,8 @@
 //            Butterworth, tau_acc_s), then q_incl rotates that filtered "up" onto earth up
 //   delta:   heading offset about earth up only, first-order towards the mag heading (tau_mag_s)
 //            so the magnetometer never tilts roll/pitch; the field is constant in the
-//            near-inertial earth6 frame, so the heading step averages it there (weighted by each
-//            sample's gain) over heading_update_period_s and runs once per period
+//            near-inertial earth6 frame, so the mag step averages it there over
+//            mag_update_period_s and runs once per period
 //   b:       gyro bias, a 3-state Kalman filter fed by rest detection (low-passed gyro at rest)
 //            and, in motion, by the inclination correction rate (gated, clipped); in 9D also by
 //            the heading correction rate while the field is undisturbed (vertical bias). The bias
@@ -93,13 +93,12 @@ struct AhrsParams {
   // heading. Widening it lets more disturbed fields through; 0 and a huge max disable the test.
   double mag_earth_min_uT = 20.0;
   double mag_earth_max_uT = 70.0;
-  // Period of the heading step [s]. Disturbance detection and each sample's gain stay per
-  // sample; the horizontal field in the near-inertial earth6 frame (where the earth field is
-  // constant) is averaged with those gains over the period, then delta takes one step with the
-  // combined gain. Raising it costs less per sample and delays the heading correction by half
-  // of it; 0 steps on every mag sample (a mag slower than this always does). 10 ms is the
-  // AK8963's fastest rate: only a faster magnetometer (e.g. resampled logs) is grouped.
-  double heading_update_period_s = 0.01;
+  // Period of the magnetometer step [s], a whole number of correction periods. The field is
+  // averaged over it in the near-inertial frame (where the earth field is constant), then
+  // disturbance detection, reference learning and one heading step run on that mean. All mag
+  // times above are in seconds, so the period changes cost, not behaviour; the heading loop
+  // (tau_mag_s, seconds) sees a delay of half the period. 0 runs it on every correction period.
+  double mag_update_period_s = 0.04;
 
   // Period of the correction step [s]. Every sample is integrated (gyro) and checked (rest
   // deviations, taps); the accel in the near-inertial frame, the field there and the rest
@@ -108,7 +107,7 @@ struct AhrsParams {
   // The near-inertial frame moves only with the slow corrections, so averaging there loses no
   // motion. Raising it costs less per sample; 0 corrects on every sample. 10 ms is the AK8963's
   // fastest rate and well below every time constant above.
-  double correction_period_s = 0.01;
+  double correction_period_s = 0.02;
 
   // Gaps: a step longer than this is not integrated (the attitude is held) [s].
   double max_dt_s = 1.0;
@@ -198,9 +197,9 @@ struct AhrsParams {
     v("mag_earth_max_uT", mag_earth_max_uT,
       "strongest field accepted as the earth field [uT]; raising it lets more disturbances in",
       config::Range{0.0, 1e6});
-    v("heading_update_period_s", heading_update_period_s,
-      "period of the heading step, gain-weighted field averaged over it [s]; raising it costs "
-      "less, 0 = every mag sample",
+    v("mag_update_period_s", mag_update_period_s,
+      "period of the magnetometer step (disturbance check, heading), field averaged in the "
+      "near-inertial frame over it [s]; raising it costs less, 0 = every correction period",
       config::Range{0.0, 1.0});
     v("correction_period_s", correction_period_s,
       "period of the correction step (inclination, rest low-passes, mag), inputs averaged in "
@@ -237,23 +236,23 @@ class AhrsFilter final : public AttitudeFilter {
     struct Period {
       double dt_s = 0.0;
       int samples = 0;
-      Vec3 gyro_dt{}, acc_dt{}, acc_gyro_dt{}, mag_gyro{};
-      double gyro_s = 0.0, acc_s = 0.0, acc_gyro_s = 0.0, mag_s = 0.0;
-      int acc_samples = 0, mag_samples = 0;
+      Vec3 gyro_dt{}, acc_dt{}, acc_gyro_dt{};
+      double gyro_s = 0.0, acc_s = 0.0, acc_gyro_s = 0.0;
+      int acc_samples = 0;
     } period;
+    // Over the current mag period (mag_period_n correction periods): the plain sum of the field
+    // in the near-inertial frame, its samples and mag time.
+    struct MagPeriod {
+      Vec3 mag_gyro{};
+      double mag_s = 0.0;
+      int mag_samples = 0, periods = 0;
+    } mag_period;
     detail::LowPass2<3> rest_gyro_lp;
     detail::LowPass2<3> rest_acc_lp;
     double rest_s = 0.0;
     double gyro_ms_rad2_s2 = 0.0;  // mean square rate, low-passed with tau_acc_s
     bool rest = false;
 
-    // Over the current heading period: sum of gain * horizontal field (earth6), product of
-    // (1 - gain), time, samples, and whether every sample had the full undisturbed gain.
-    std::array<double, 2> heading_k_field_sum_uT{};
-    double heading_keep = 1.0;
-    double heading_period_s = 0.0;
-    int heading_period_samples = 0;
-    bool heading_full_gain = true;
     detail::LowPass2<2> mag_norm_dip_lp;
     double mag_ref_norm_uT = 0.0, mag_ref_dip_rad = 0.0;
     double mag_candidate_norm_uT = -1.0, mag_candidate_dip_rad = 0.0, mag_candidate_s = 0.0;
@@ -301,6 +300,8 @@ class AhrsFilter final : public AttitudeFilter {
   // Returns false when there was no inclination correction (no usable filtered accel).
   bool update_inclination(const Eigen::Vector3d& acc_gyro_m_s2, double dt_s);
   void update_bias(const Eigen::Matrix3d& r_earth6_from_body, double dt_s);
+  // The mag step on the current mag period's mean field.
+  void mag_step_on_period(const Eigen::Matrix3d& r_earth6_from_body);
   void update_mag(const Eigen::Matrix3d& r_earth6_from_body, const Eigen::Vector3d& mag_earth6_uT,
                   double dt_s);
   void set_coefficients(double dt_s);
@@ -319,11 +320,9 @@ class AhrsFilter final : public AttitudeFilter {
     detail::Butter2 bias_lp;
     double bias_v_dps2 = 0.0;  // bias variance growth per bias period
     double bias_motion_w = 0.0, bias_vertical_w = 0.0, bias_rest_w = 0.0;
-    // Per mag sample (period mag_current.dt_s), except: the heading step every heading_n mag
-    // samples, k_mag_period and bias_*_mag for its period.
+    // The mag step: every mag_period_n correction steps, for a mag period of mag_current.dt_s.
+    int mag_period_n = 1;
     detail::Butter2 mag_current;
-    int heading_n = 1;
-    double k_mag_period = 0.0;
     double k_mag = 0.0, k_mag_ref = 0.0, bias_mag_w = 0.0, bias_v_mag_dps2 = 0.0;
   };
 

@@ -113,8 +113,11 @@ void renormalize(Q& q) {
 // q <- q * exp(w dt / 2): exact integration of a constant body rate over dt. For half-angles
 // below 0.1 rad (57 rad/s at 1 kHz, 5.7 rad/s at 100 Hz) cos and sin(x)/x come from their
 // Taylor series, truncated where the next term is below 3e-17: no sqrt, no trigonometry.
+// exp(...) is unit to rounding, so |q| drifts by about 1e-16 per step: a caller that renormalises
+// q itself every few steps (renormalize) may skip it here.
 template <class Q>
-void integrate_gyro(Q&& q_earth_from_body, const Eigen::Vector3d& w_body_rad_s, double dt_s) {
+void integrate_gyro_unnormalized(Q&& q_earth_from_body, const Eigen::Vector3d& w_body_rad_s,
+                                 double dt_s) {
   const double rate2 = w_body_rad_s.squaredNorm();
   if (!(rate2 > 0.0)) return;
   const double h2 = 0.25 * dt_s * dt_s * rate2;  // (half the rotation angle)^2
@@ -133,6 +136,11 @@ void integrate_gyro(Q&& q_earth_from_body, const Eigen::Vector3d& w_body_rad_s, 
   const Quat dq(c, s_over_rate * w_body_rad_s.x(), s_over_rate * w_body_rad_s.y(),
                 s_over_rate * w_body_rad_s.z());
   q_earth_from_body = q_earth_from_body * dq;
+}
+
+template <class Q>
+void integrate_gyro(Q&& q_earth_from_body, const Eigen::Vector3d& w_body_rad_s, double dt_s) {
+  integrate_gyro_unnormalized(q_earth_from_body, w_body_rad_s, dt_s);
   renormalize(q_earth_from_body);
 }
 
