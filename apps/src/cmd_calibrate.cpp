@@ -6,6 +6,7 @@
 #include <fstream>
 #include <numbers>
 #include <sstream>
+#include <unordered_map>
 
 #include <spdlog/spdlog.h>
 
@@ -385,7 +386,8 @@ void register_ellipse2d(CLI::App* parent) {
 // ---- ellipsoid and minmax ----------------------------------------------------------------
 
 struct Prepared {
-  std::vector<Vector3d> points;  // used for the fit
+  std::vector<Vector3d> points;      // used for the fit
+  std::vector<std::uint64_t> lines;  // file line of each of them
   std::size_t saturated = 0, moving = 0;
   double radius = 0.0;
   double motion_threshold = 0.0;  // the one applied (raised from the default if needed)
@@ -402,6 +404,7 @@ void split_motion(const SensorData& d, double threshold, double window_s, Prepar
     moving = calibration::detect_motion(d.x, mo);
   }
   p.points.clear();
+  p.lines.clear();
   p.saturated = p.moving = 0;
   p.motion_threshold = threshold;
   for (std::size_t i = 0; i < d.x.size(); ++i) {
@@ -411,6 +414,7 @@ void split_motion(const SensorData& d, double threshold, double window_s, Prepar
       ++p.moving;
     } else {
       p.points.push_back(d.x[i]);
+      p.lines.push_back(d.line[i]);
     }
   }
 }
@@ -456,6 +460,49 @@ Prepared prepare(const SensorData& d, const std::string& file, double field,
   return p;
 }
 
+// --accel-aided: the direction of the specific force (up) at each mag point, from the same
+// file's accelerometer columns fitted with `ellipsoid best` on its still samples; zero where the
+// row has no still accel sample.
+struct AccelAid {
+  std::vector<Vector3d> up;
+  std::size_t with_accel = 0;
+  calibration::EllipsoidFitResult accel_fit;
+};
+
+AccelAid accel_aid(const std::string& file, const RawOptions& raw, const Prepared& mag,
+                   double motion_threshold, double motion_window_s) {
+  std::size_t fields = 0;
+  if (numeric_start(first_data_line(file, fields)) && raw.columns.empty())
+    throw Error(file +
+                ": --accel-aided needs the accelerometer's columns too: a headerless file is "
+                "one sensor unless --columns names both (e.g. ax,ay,az,mx,my,mz)");
+  const SensorData a = load_sensor(file, raw, "accel", Sensor::kAccel, false);
+  const Prepared pa = prepare(a, file, 0.0, motion_threshold, false, motion_window_s);
+  AccelAid aid;
+  calibration::EllipsoidFitOptions fo;
+  fo.field_radius = kG;
+  aid.accel_fit = calibration::fit_ellipsoid(pa.points, fo);
+  if (!aid.accel_fit.ok)
+    throw Error(file +
+                ": --accel-aided: the accelerometer's own fit failed: " + aid.accel_fit.error);
+  std::unordered_map<std::uint64_t, Vector3d> by_line;
+  for (std::size_t i = 0; i < pa.points.size(); ++i)
+    if (aid.accel_fit.used_mask[i])
+      by_line.emplace(pa.lines[i], aid.accel_fit.cal.apply(pa.points[i]).normalized());
+  aid.up.assign(mag.points.size(), Vector3d::Zero());
+  for (std::size_t i = 0; i < mag.points.size(); ++i) {
+    const auto it = by_line.find(mag.lines[i]);
+    if (it == by_line.end()) continue;
+    aid.up[i] = it->second;
+    ++aid.with_accel;
+  }
+  if (aid.with_accel == 0)
+    throw Error(file +
+                ": --accel-aided: no row has both a magnetometer and a still accelerometer "
+                "sample");
+  return aid;
+}
+
 double rel_spread(const std::vector<Vector3d>& pts, const SensorCalibration& c) {
   const auto st = calibration::norm_stats(pts, c);
   return st.mean > 0.0 ? st.std / st.mean : 0.0;
@@ -467,6 +514,7 @@ void register_ellipsoid(CLI::App* parent) {
     std::string file, method = "best";
     double field = 0.0, motion = 0.05, motion_window = 0.2, outlier_sigma = 4.0;
     int iterations = 20;
+    bool accel_aided = false;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = parent->add_subcommand(
@@ -496,6 +544,10 @@ void register_ellipsoid(CLI::App* parent) {
   cmd->add_option("--motion-window", o->motion_window, "accel: motion window [s]")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--accel-aided", o->accel_aided,
+                "mag, best: also use the same rows' accelerometer (the angle between field and "
+                "gravity is constant), which pins the offset on partial coverage; fits the "
+                "mag-to-accel rotation and the field dip alongside");
   add_common(cmd, o->c, true);
   cmd->callback([o, cmd] {
     check_plot_tool(o->c);
@@ -509,7 +561,17 @@ void register_ellipsoid(CLI::App* parent) {
     fo.field_radius = p.radius;
     fo.dorveaux_iterations = o->iterations;
     fo.outlier_sigma = o->outlier_sigma;
-    const auto r = calibration::fit_ellipsoid(p.points, fo);
+    AccelAid aid;
+    if (o->accel_aided) {
+      if (d.sensor != Sensor::kMag)
+        throw Error("ellipsoid: --accel-aided calibrates a magnetometer (--sensor mag)");
+      if (fo.method != calibration::EllipsoidMethod::kBest)
+        throw Error("ellipsoid: --accel-aided works with --method best only");
+      aid = accel_aid(o->file, o->c.raw, p, o->motion, o->motion_window);
+    }
+    calibration::EllipsoidFitOptions fa = fo;
+    fa.aid_up = aid.up;
+    const auto r = calibration::fit_ellipsoid(p.points, fa);
     if (!r.ok) throw Error(o->file + ": " + r.error);
     // The same points through the other methods, for the comparison lines of the report: over
     // the points `best` keeps (its outliers, e.g. magnetic disturbances, excluded for every
@@ -546,6 +608,10 @@ void register_ellipsoid(CLI::App* parent) {
                                        : calibration::fit_ellipsoid(p.points, f2);
       if (r2.ok) add(calibration::ellipsoid_method_name(m), r2.cal);
     }
+    if (o->accel_aided) {
+      const auto plain = calibration::fit_ellipsoid(p.points, fo);
+      if (plain.ok) add("best_unaided", plain.cal);
+    }
     const char* unit = sensor_unit(d.sensor);
     spdlog::info(
         "ellipsoid ({}, {} model) {}: {} {} samples, {} used, {} saturated, {} moving, "
@@ -563,6 +629,23 @@ void register_ellipsoid(CLI::App* parent) {
     spdlog::info("  b = ({:+.6f}, {:+.6f}, {:+.6f}) {}, A =\n{}", r.cal.b[0], r.cal.b[1],
                  r.cal.b[2], unit, fmt_mat(r.cal.A));
     if (!r.warning.empty()) spdlog::warn("{}: {}", o->file, r.warning);
+    const double aid_rot_deg =
+        Eigen::AngleAxisd(r.aid_R_accel_from_mag).angle() * 180.0 / std::numbers::pi;
+    if (o->accel_aided && r.aided > 0)
+      spdlog::info(
+          "  aided by the accelerometer: {} of {} points (accel fit on {} still samples, norm "
+          "spread {:.3f} %), field dip {:.3f} deg, mag-to-accel rotation {:.3f} deg",
+          r.aided, p.points.size(), aid.accel_fit.used,
+          100.0 * aid.accel_fit.norm_std_after / aid.accel_fit.norm_mean_after, r.aid_dip_deg,
+          aid_rot_deg);
+    if (!o->accel_aided && d.sensor == Sensor::kMag && d.headerless &&
+        o->c.raw.columns.find("ax") != std::string::npos)
+      spdlog::info(
+          "  the file has accelerometer columns: --accel-aided also uses them (better on partial "
+          "coverage)");
+    if (o->accel_aided && r.aided == 0)
+      spdlog::warn("{}: --accel-aided not applied ({}): the fit is the magnetometer's alone",
+                   o->file, r.aid_note.empty() ? "no full model" : r.aid_note);
     write_calibration(
         o->c, d.sensor, r.cal,
         fmt::format("ellipsoid {} ({}) of {}", o->method, sensor_name(d.sensor), o->file));
@@ -574,29 +657,37 @@ void register_ellipsoid(CLI::App* parent) {
                        p.points, after, unit);
     }
     if (o->c.json)
-      print_json(Json{{"method", "ellipsoid"},
-                      {"fit", o->method},
-                      {"model", r.model},
-                      {"sensor", sensor_name(d.sensor)},
-                      {"file", o->file},
-                      {"A", mat_json(r.cal.A)},
-                      {"b", vec_json(r.cal.b)},
-                      {"field_radius", r.field_radius},
-                      {"samples", d.x.size()},
-                      {"used", r.used},
-                      {"saturated", p.saturated},
-                      {"moving", p.moving},
-                      {"motion_threshold", p.motion_threshold},
-                      {"rejected", r.rejected},
-                      {"norm_before", {{"mean", r.norm_mean_before}, {"std", r.norm_std_before}}},
-                      {"norm_after", {{"mean", r.norm_mean_after}, {"std", r.norm_std_after}}},
-                      {"residual_rms", r.residual_rms},
-                      {"coverage", r.coverage},
-                      {"condition", r.condition},
-                      {"iterations", r.iterations},
-                      {"warning", r.warning},
-                      {"norm_spread", compare},
-                      {"norm_spread_all", compare_all}});
+      print_json(Json{
+          {"method", "ellipsoid"},
+          {"fit", o->method},
+          {"model", r.model},
+          {"sensor", sensor_name(d.sensor)},
+          {"file", o->file},
+          {"A", mat_json(r.cal.A)},
+          {"b", vec_json(r.cal.b)},
+          {"field_radius", r.field_radius},
+          {"samples", d.x.size()},
+          {"used", r.used},
+          {"saturated", p.saturated},
+          {"moving", p.moving},
+          {"motion_threshold", p.motion_threshold},
+          {"rejected", r.rejected},
+          {"norm_before", {{"mean", r.norm_mean_before}, {"std", r.norm_std_before}}},
+          {"norm_after", {{"mean", r.norm_mean_after}, {"std", r.norm_std_after}}},
+          {"residual_rms", r.residual_rms},
+          {"coverage", r.coverage},
+          {"condition", r.condition},
+          {"iterations", r.iterations},
+          {"warning", r.warning},
+          {"norm_spread", compare},
+          {"norm_spread_all", compare_all},
+          {"aided", o->accel_aided ? Json{{"points", r.aided},
+                                          {"with_accel", aid.with_accel},
+                                          {"dip_deg", r.aid_dip_deg},
+                                          {"R_accel_from_mag", mat_json(r.aid_R_accel_from_mag)},
+                                          {"rotation_deg", aid_rot_deg},
+                                          {"note", r.aid_note}}
+                                   : Json()}});
   });
 }
 

@@ -347,6 +347,235 @@ GeoState levenberg_marquardt(Model m, GeoState s, const Points& p, const std::ve
   return s;
 }
 
+// ---- best aided by the accelerometer (opts.aid_up) ----
+// Parameters: the 6 of A (symmetric), b, a rotation increment theta (R <- R exp([theta]x)) and
+// c = cos(angle between field and up). Residuals: the norm one of point_residual for every used
+// point, and w (n . h - c), h = R^T up, for every aided point.
+struct AidState {
+  GeoState g;
+  Matrix3d R = Matrix3d::Identity();
+  double c = 0.0;
+};
+using Vec13 = Eigen::Matrix<double, 13, 1>;
+using Mat13 = Eigen::Matrix<double, 13, 13>;
+
+// Direction residual e = n . h - c of one point and its gradient: with d = x - b, y = A d,
+// nu = |y|, n = y / nu, t = (I - n n^T) h / nu: de = t^T dA d - (A t)^T db + (n x h)^T dtheta
+// - dc.
+double aid_jacobian(const AidState& s, const Vector3d& x, const Vector3d& up, Vec13* J) {
+  const Vector3d d = x - s.g.b;
+  const Vector3d y = s.g.A * d;
+  const double nu = y.norm();
+  if (!(nu > 0.0)) {
+    if (J) J->setZero();
+    return 0.0;
+  }
+  const Vector3d n = y / nu;
+  const Vector3d h = s.R.transpose() * up;
+  const double e = n.dot(h) - s.c;
+  if (J) {
+    const Vector3d t = (h - n * n.dot(h)) / nu;
+    J->head<6>() = sym_terms(t, d);
+    J->segment<3>(6) = -(s.g.A * t);
+    J->segment<3>(9) = n.cross(h);
+    (*J)[12] = -1.0;
+  }
+  return e;
+}
+
+AidState aid_step(const AidState& s, const Vec13& delta) {
+  AidState r = s;
+  Matrix3d dA;
+  dA << delta[0], delta[1], delta[2], delta[1], delta[3], delta[4], delta[2], delta[4], delta[5];
+  r.g.A += dA;
+  r.g.b += delta.segment<3>(6);
+  const Vector3d th = delta.segment<3>(9);
+  const double a = th.norm();
+  if (a > 0.0) r.R = r.R * Eigen::AngleAxisd(a, th / a).toRotationMatrix();
+  r.c += delta[12];
+  return r;
+}
+
+struct AidProblem {
+  const Points& p;
+  std::span<const Vector3d> up;  // per point of p, zero where none
+  const std::vector<char>& use;  // norm residuals
+  std::vector<char> aid_use;     // direction residuals
+  double w = 1.0;                // weight of the direction residuals
+  bool directions_only = false;  // only theta and c free, only direction residuals
+};
+
+double aid_cost(const AidProblem& pr, const AidState& s) {
+  double c = 0.0;
+  for (std::size_t i = 0; i < pr.p.size(); ++i) {
+    if (pr.use[i] && !pr.directions_only) {
+      const double e = point_residual(s.g, pr.p[i], 1.0);
+      c += e * e;
+    }
+    if (pr.aid_use[i]) {
+      const double e = pr.w * aid_jacobian(s, pr.p[i], pr.up[i], nullptr);
+      c += e * e;
+    }
+  }
+  return c;
+}
+
+void aid_normal_equations(const AidProblem& pr, const AidState& s, Mat13& H, Vec13& g) {
+  H.setZero();
+  g.setZero();
+  Eigen::Matrix<double, 9, 1> J9;
+  Vec13 J;
+  for (std::size_t i = 0; i < pr.p.size(); ++i) {
+    if (pr.use[i] && !pr.directions_only) {
+      const double e = point_jacobian(Model::kFull, s.g, pr.p[i], 1.0, J9);
+      H.topLeftCorner<9, 9>().noalias() += J9 * J9.transpose();
+      g.head<9>() += e * J9;
+    }
+    if (pr.aid_use[i]) {
+      const double e = pr.w * aid_jacobian(s, pr.p[i], pr.up[i], &J);
+      J *= pr.w;
+      H.noalias() += J * J.transpose();
+      g += e * J;
+    }
+  }
+  if (pr.directions_only) {  // A and b held: unit rows keep the system regular
+    H.topLeftCorner<9, 9>().setIdentity();
+    H.block<9, 4>(0, 9).setZero();
+    H.block<4, 9>(9, 0).setZero();
+    g.head<9>().setZero();
+  }
+}
+
+AidState aid_levenberg_marquardt(const AidProblem& pr, AidState s, int max_iter, int& iterations) {
+  double lambda = 1e-3;
+  double c = aid_cost(pr, s);
+  Mat13 H;
+  Vec13 g;
+  for (int it = 0; it < max_iter; ++it) {
+    ++iterations;
+    aid_normal_equations(pr, s, H, g);
+    bool improved = false;
+    for (int tries = 0; tries < 12 && !improved; ++tries) {
+      Mat13 Hl = H;
+      Hl.diagonal() += lambda * H.diagonal().cwiseMax(1e-12);
+      const Vec13 delta = Hl.ldlt().solve(-g);
+      if (!delta.allFinite()) {
+        lambda *= 10.0;
+        continue;
+      }
+      const AidState trial = aid_step(s, delta);
+      const double ct = aid_cost(pr, trial);
+      if (std::isfinite(ct) && ct <= c) {
+        const double rel = (c - ct) / std::max(c, 1e-300);
+        s = trial;
+        c = ct;
+        lambda = std::max(lambda / 3.0, 1e-12);
+        improved = true;
+        if (rel < 1e-10 || delta.norm() < 1e-9) return s;
+      } else {
+        lambda *= 4.0;
+      }
+    }
+    if (!improved) return s;
+  }
+  return s;
+}
+
+double median(std::vector<double> v);
+
+// Robust standard deviation (1.4826 MAD) and median of the values where mask is set.
+void robust_spread(const std::vector<double>& e, const std::vector<char>& mask, double& med,
+                   double& sigma) {
+  std::vector<double> v;
+  for (std::size_t i = 0; i < e.size(); ++i)
+    if (mask[i]) v.push_back(e[i]);
+  med = median(v);
+  for (auto& x : v) x = std::abs(x - med);
+  sigma = 1.4826 * median(v);
+}
+
+// Refines a full-model best fit with the accelerometer's directions. Returns false (and why)
+// when the directions do not determine the extra parameters; s is then unchanged.
+bool aided_refine(const Points& p, std::span<const Vector3d> up, const std::vector<char>& use,
+                  const EllipsoidFitOptions& opts, GeoState& s, EllipsoidFitResult& r) {
+  AidProblem pr{p, up, use, std::vector<char>(p.size(), 0)};
+  std::size_t n_aid = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double nu = up[i].norm();
+    pr.aid_use[i] = use[i] && std::isfinite(nu) && std::abs(nu - 1.0) < 1e-3;
+    n_aid += pr.aid_use[i] ? 1 : 0;
+  }
+  if (n_aid < kMinPoints) {
+    r.aid_note = "too few points with an accelerometer direction (" + std::to_string(n_aid) + ")";
+    return false;
+  }
+  AidState a{s};
+  double c = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (pr.aid_use[i]) c += (s.A * (p[i] - s.b)).normalized().dot(up[i]);
+  a.c = c / static_cast<double>(n_aid);
+  int iterations = 0;
+  const int max_iter = std::max(1, opts.max_iterations);
+  // 1. The rotation and the angle alone, A and b as fitted.
+  pr.directions_only = true;
+  a = aid_levenberg_marquardt(pr, a, max_iter, iterations);
+  pr.directions_only = false;
+  // 2. Weights from the robust spreads of the two residual kinds, direction outliers out,
+  // everything refined together; repeated once with the spreads of that fit.
+  std::vector<double> e1(p.size(), 0.0), e2(p.size(), 0.0);
+  for (int round = 0; round < 2; ++round) {
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      e1[i] = use[i] ? point_residual(a.g, p[i], 1.0) : 0.0;
+      const double nu = up[i].norm();
+      const bool has = use[i] && std::isfinite(nu) && std::abs(nu - 1.0) < 1e-3;
+      e2[i] = has ? aid_jacobian(a, p[i], up[i], nullptr) : 0.0;
+      pr.aid_use[i] = has;
+    }
+    double m1 = 0.0, s1 = 0.0, m2 = 0.0, s2 = 0.0;
+    robust_spread(e1, use, m1, s1);
+    robust_spread(e2, pr.aid_use, m2, s2);
+    if (!(s1 > 0.0) || !(s2 > 0.0)) {
+      r.aid_note = "no spread in the residuals to weight them by";
+      return false;
+    }
+    n_aid = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (pr.aid_use[i] && std::abs(e2[i] - m2) > opts.outlier_sigma * s2) pr.aid_use[i] = 0;
+      n_aid += pr.aid_use[i] ? 1 : 0;
+    }
+    pr.w = s1 / s2;
+    a = aid_levenberg_marquardt(pr, a, max_iter, iterations);
+  }
+  // The directions must determine the rotation and the angle (not, e.g., a turn about the
+  // field only), judged like the model's own condition.
+  Mat13 H;
+  Vec13 g;
+  aid_normal_equations(pr, a, H, g);
+  const Vec13 dg = H.diagonal();
+  if ((dg.array() <= 0.0).any() || !dg.allFinite()) {
+    r.aid_note = "the accelerometer directions do not determine the rotation";
+    return false;
+  }
+  const Vec13 sc = dg.cwiseSqrt().cwiseInverse();
+  const Mat13 N = sc.asDiagonal() * H * sc.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Mat13> es(N);
+  const double lo = es.eigenvalues().minCoeff(), hi = es.eigenvalues().maxCoeff();
+  if (!(lo > 0.0) || hi / lo > opts.max_condition || !a.g.A.allFinite() || !a.g.b.allFinite() ||
+      !(std::abs(a.g.A.determinant()) > 0.0) || !(std::abs(a.c) < 1.0)) {
+    r.aid_note =
+        "the accelerometer directions do not determine the rotation and the field angle "
+        "(condition " +
+        std::to_string(hi / std::max(lo, 1e-300)) + ")";
+    return false;
+  }
+  s = a.g;
+  r.aided = n_aid;
+  r.aid_dip_deg = -std::asin(std::clamp(a.c, -1.0, 1.0)) * 180.0 / std::numbers::pi;
+  r.aid_R_accel_from_mag = a.R;
+  r.iterations += iterations;
+  return true;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -640,6 +869,17 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
       use = next;
       rejected = e.size() - kept;
     }
+    bool aided = false;
+    if (m == Model::kFull && !opts.aid_up.empty()) {
+      if (opts.aid_up.size() != points.size()) {
+        r.error = "aid_up has " + std::to_string(opts.aid_up.size()) + " directions for " +
+                  std::to_string(points.size()) + " points";
+        return r;
+      }
+      std::vector<Vector3d> up(x.size());
+      for (std::size_t i = 0; i < x.size(); ++i) up[i] = opts.aid_up[index[i]];
+      aided = aided_refine(n.p, up, use, opts, s, r);
+    }
     MatX JtJ;
     VecX Jte;
     normal_equations(m, s, n.p, use, 1.0, JtJ, Jte);
@@ -653,12 +893,15 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
       std::snprintf(buf, sizeof buf, "%s model not determined (coverage %s, condition %.3g)",
                     model_name(m), pct(cov).c_str(), cond);
       if (why_full.empty()) why_full = buf;
+      r.aided = 0;  // the aid refined a model that is not used
+      r.iterations = 0;
       continue;
     }
     r.cal = denormalise(s.A, s.b, n);
     r.model = model_name(m);
     r.condition = cond;
-    r.iterations = iterations;
+    r.iterations += iterations;
+    if (!aided) r.aided = 0;
     r.rejected += rejected;
     double radius = opts.field_radius;
     scale_to_radius(r.cal, radius);

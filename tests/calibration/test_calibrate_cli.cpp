@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include <Eigen/SVD>
 #include <nlohmann/json.hpp>
@@ -48,6 +49,66 @@ TEST(CalibrateCli, SimTumbleThenEllipsoidRecoversTheTruth) {
   ASSERT_EQ(run_ahrs({"sim", "-o", log, "--duration", "2"}).exit_code, 0);
   r = run_ahrs({"replay", log, "--calibration", cal});
   EXPECT_EQ(r.exit_code, 0) << r.err;
+}
+
+// --accel-aided on a hemisphere tumble (seed 9, the worst of seeds 1-10 for the mag alone):
+// the offset error falls from 0.37 % to 0.14 % of the field, the report has the aid, and the
+// option is refused where it cannot apply.
+TEST(CalibrateCli, EllipsoidAccelAidedOnAHemisphere) {
+  TempDir dir;
+  const std::string raw = dir.file("tumble.csv"), truth = dir.file("truth.yaml");
+  ASSERT_EQ(run_ahrs({"sim", "tumble", "-o", raw, "--truth", truth, "--seed", "9", "--cap", "90"})
+                .exit_code,
+            0);
+  const auto t = calibration::load_calibration(truth);
+  auto offset_error = [&](const json& j) {
+    const Eigen::Vector3d b(j["b"][0].get<double>(), j["b"][1].get<double>(),
+                            j["b"][2].get<double>());
+    return (b - t.mag.b).norm() / 47.5;
+  };
+  const std::vector<std::string> base = {
+      "calibrate", "ellipsoid", raw,       "--columns", "ax,ay,az,mx,my,mz",
+      "--sensor",  "mag",       "--field", "47.5",      "--motion-threshold",
+      "0",         "--json"};
+  auto plain = run_ahrs(base);
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  auto args = base;
+  args.push_back("--accel-aided");
+  auto aided = run_ahrs(args);
+  ASSERT_EQ(aided.exit_code, 0) << aided.err;
+  const json jp = json::parse(plain.out), ja = json::parse(aided.out);
+  EXPECT_TRUE(jp["aided"].is_null());
+  EXPECT_GT(offset_error(jp), 0.003);
+  EXPECT_LT(offset_error(ja), 0.002);
+  EXPECT_EQ(ja["aided"]["points"].get<int>(), 2999);  // one direction residual an outlier
+  EXPECT_NEAR(ja["aided"]["dip_deg"].get<double>(), 60.0, 0.1);
+  EXPECT_LT(ja["aided"]["rotation_deg"].get<double>(), 1.0);
+  EXPECT_TRUE(ja["norm_spread"].contains("best_unaided"));
+  EXPECT_NE(aided.err.find("aided by the accelerometer: 2999 of 3000 points"), std::string::npos)
+      << aided.err;
+  // Refused: an accelerometer, another method, a file without accel columns.
+  auto bad = run_ahrs({"calibrate", "ellipsoid", raw, "--columns", "ax,ay,az,mx,my,mz", "--sensor",
+                       "accel", "--accel-aided"});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("--accel-aided calibrates a magnetometer"), std::string::npos) << bad.err;
+  bad = run_ahrs({"calibrate", "ellipsoid", raw, "--columns", "ax,ay,az,mx,my,mz", "--sensor",
+                  "mag", "--method", "dorveaux", "--accel-aided"});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("--accel-aided works with --method best only"), std::string::npos)
+      << bad.err;
+  const std::string mag_only = dir.file("mag.csv");
+  {
+    std::ifstream in(raw);
+    std::ofstream out(mag_only);
+    std::string line;
+    while (std::getline(in, line))
+      out << line.substr(line.find(',', line.find(',', line.find(',') + 1) + 1) + 1) << "\n";
+  }
+  bad = run_ahrs({"calibrate", "ellipsoid", mag_only, "--accel-aided"});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find(mag_only + ": --accel-aided needs the accelerometer's columns too"),
+            std::string::npos)
+      << bad.err;
 }
 
 // Rotation part U of A = U P (polar decomposition).

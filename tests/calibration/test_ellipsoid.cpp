@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 
 #include <Eigen/QR>
+#include <Eigen/SVD>
 
 #include "ahrs/calibration/ellipsoid.hpp"
 #include "ahrs/calibration/tumble_sim.hpp"
@@ -129,6 +131,114 @@ TEST(Ellipsoid, HemisphereBestReachesTheCramerRaoBoundAndTheFloorsOnAverage) {
   // The bound itself: where the floors sit.
   EXPECT_GT(std::sqrt(bound_shape2), 0.0015);
   EXPECT_GT(std::sqrt(bound_offset2), 0.0022);
+}
+
+// The tumble's accelerometer rows (fitted with best on their own) as the aid of the mag fit.
+std::vector<Vector3d> accel_up(const TumbleData& d) {
+  EllipsoidFitOptions o;
+  o.field_radius = 9.80665;
+  const auto ra = fit_ellipsoid(d.accel_m_s2(), o);
+  EXPECT_TRUE(ra.ok) << ra.error;
+  std::vector<Vector3d> up;
+  for (const auto& a : d.accel_m_s2()) up.push_back(ra.cal.apply(a).normalized());
+  return up;
+}
+
+// Rotation part U of A = U P (polar decomposition).
+Matrix3d polar_rotation(const Matrix3d& A) {
+  Eigen::JacobiSVD<Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  return svd.matrixU() * svd.matrixV().transpose();
+}
+
+// With the same rows' accelerometer (the angle between field and gravity is constant), the
+// hemisphere floors hold on every seed, not only on average: the direction residuals measure
+// the offset along the cap's axis that the norm leaves correlated with the scale. Seeds 1-20,
+// a 3 deg mag-to-accel misalignment, everything else as the floor data. Unaided on the same
+// seeds: worst 0.30 % shape and 0.56 % offset. The fitted dip and rotation are the truth's.
+TEST(Ellipsoid, HemisphereAccelAidedMeetsTheFloorsOnEverySeed) {
+  double shape2 = 0.0, offset2 = 0.0, plain_shape2 = 0.0, plain_offset2 = 0.0;
+  const int seeds = 20;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    TumbleSimParams p;
+    p.seed = static_cast<std::uint64_t>(seed);
+    p.cap_deg = 90.0;
+    p.misalignment_deg = 3.0;
+    const auto d = simulate_tumble(p);
+    const auto up = accel_up(d);
+    EllipsoidFitOptions o;
+    o.aid_up = up;
+    const auto r = fit_ellipsoid(d.mag_uT(), o);
+    ASSERT_TRUE(r.ok) << r.error;
+    EXPECT_TRUE(r.aid_note.empty()) << r.aid_note;
+    EXPECT_GE(r.aided, 2900u) << "seed " << seed;
+    const auto e =
+        ellipsoid_error(r.cal, d.truth.mag_soft_iron, d.truth.mag_offset_uT, d.truth.field_uT);
+    EXPECT_LE(e.shape, 0.002) << "seed " << seed;
+    EXPECT_LE(e.offset, 0.003) << "seed " << seed;
+    shape2 += e.shape * e.shape / seeds;
+    offset2 += e.offset * e.offset / seeds;
+    const auto plain = fit_error(d, EllipsoidMethod::kBest);
+    plain_shape2 += plain.shape * plain.shape / seeds;
+    plain_offset2 += plain.offset * plain.offset / seeds;
+    EXPECT_NEAR(r.aid_dip_deg, p.dip_deg, 0.1) << "seed " << seed;
+    // The rotation between the mag axes and the symmetric accel fit's axes (see
+    // CalibrateCli.AlignFindsTheSimulatedMisalignment): U_a^T U_m of the truth.
+    const auto t = d.truth.calibration();
+    const Matrix3d expected = polar_rotation(t.accel.A).transpose() * polar_rotation(t.mag.A);
+    EXPECT_LT(Eigen::AngleAxisd(r.aid_R_accel_from_mag.transpose() * expected).angle(),
+              0.1 * std::numbers::pi / 180.0)
+        << "seed " << seed;
+  }
+  // About 40 % below the unaided fit's RMS (which sits at the norm-only Cramer-Rao bound).
+  EXPECT_LT(std::sqrt(shape2), 0.7 * std::sqrt(plain_shape2));
+  EXPECT_LT(std::sqrt(offset2), 0.6 * std::sqrt(plain_offset2));
+}
+
+TEST(Ellipsoid, FullSphereAccelAidedStaysWithinTheFloors) {
+  for (std::uint64_t seed : {1, 2, 3, 4}) {
+    const auto d = lab_floor_data(seed, 180.0);
+    const auto up = accel_up(d);
+    EllipsoidFitOptions o;
+    o.aid_up = up;
+    const auto r = fit_ellipsoid(d.mag_uT(), o);
+    ASSERT_TRUE(r.ok) << r.error;
+    EXPECT_GT(r.aided, 0u);
+    const auto e =
+        ellipsoid_error(r.cal, d.truth.mag_soft_iron, d.truth.mag_offset_uT, d.truth.field_uT);
+    EXPECT_LE(e.shape, 0.001) << "seed " << seed;
+    EXPECT_LE(e.offset, 0.0015) << "seed " << seed;
+  }
+}
+
+// Directions that cannot determine the rotation (gravity the same in every row) leave the fit
+// as the mag alone would make it, with the reason; a wrong-sized aid is an error.
+TEST(Ellipsoid, AccelAidThatDeterminesNothingIsNotApplied) {
+  const auto d = lab_floor_data(3, 90.0);
+  const auto plain = fit_ellipsoid(d.mag_uT());
+  ASSERT_TRUE(plain.ok);
+  std::vector<Vector3d> up(d.mag_uT().size(), Vector3d::UnitZ());
+  EllipsoidFitOptions o;
+  o.aid_up = up;
+  const auto r = fit_ellipsoid(d.mag_uT(), o);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.aided, 0u);
+  EXPECT_NE(r.aid_note.find("do not determine"), std::string::npos) << r.aid_note;
+  EXPECT_TRUE(r.cal.A.isApprox(plain.cal.A, 1e-12));
+  EXPECT_TRUE(r.cal.b.isApprox(plain.cal.b, 1e-12));
+  // Too few directions (all zero but 5): not applied either.
+  std::vector<Vector3d> few(d.mag_uT().size(), Vector3d::Zero());
+  for (int i = 0; i < 5; ++i) few[static_cast<std::size_t>(i)] = Vector3d::UnitZ();
+  o.aid_up = few;
+  const auto r2 = fit_ellipsoid(d.mag_uT(), o);
+  ASSERT_TRUE(r2.ok);
+  EXPECT_EQ(r2.aided, 0u);
+  EXPECT_NE(r2.aid_note.find("too few"), std::string::npos) << r2.aid_note;
+  std::vector<Vector3d> short_up(10, Vector3d::UnitZ());
+  o.aid_up = short_up;
+  const auto bad = fit_ellipsoid(d.mag_uT(), o);
+  EXPECT_FALSE(bad.ok);
+  EXPECT_NE(bad.error.find("aid_up has 10 directions for 3000 points"), std::string::npos)
+      << bad.error;
 }
 
 TEST(Ellipsoid, HemisphereLabMethodIsAboveTenPercent) {

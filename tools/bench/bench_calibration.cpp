@@ -1,6 +1,8 @@
 // Ellipsoid fits on 10 000 tumble points (30 % soft iron, |offset| = field, 1 % noise, 16-bit
 // counts). Target: `best` in under 10 ms. The baseline in the same run is the lab's Dorveaux
 // iteration (20 iterations); report the ratio best / dorveaux from the two lines.
+// BM_EllipsoidBestAccelAided10k: best with the same rows' accel directions (--accel-aided), the
+// accel's own fit included.
 #include <benchmark/benchmark.h>
 
 #include "ahrs/calibration/ellipsoid.hpp"
@@ -8,12 +10,17 @@
 
 namespace {
 
-const std::vector<Eigen::Vector3d>& points() {
-  static const std::vector<Eigen::Vector3d> p = [] {
+const ahrs::calibration::TumbleData& data() {
+  static const ahrs::calibration::TumbleData d = [] {
     ahrs::calibration::TumbleSimParams sp;
     sp.points = 10000;
-    return ahrs::calibration::simulate_tumble(sp).mag_uT();
+    return ahrs::calibration::simulate_tumble(sp);
   }();
+  return d;
+}
+
+const std::vector<Eigen::Vector3d>& points() {
+  static const std::vector<Eigen::Vector3d> p = data().mag_uT();
   return p;
 }
 
@@ -39,9 +46,29 @@ void BM_EllipsoidDorveaux10k_Baseline(benchmark::State& s) {
   fit(s, ahrs::calibration::EllipsoidMethod::kDorveaux);
 }
 
+void BM_EllipsoidBestAccelAided10k(benchmark::State& state) {
+  const auto& p = points();
+  static const std::vector<Eigen::Vector3d> accel = data().accel_m_s2();
+  for (auto _ : state) {
+    ahrs::calibration::EllipsoidFitOptions oa;
+    oa.field_radius = 9.80665;
+    const auto ra = ahrs::calibration::fit_ellipsoid(accel, oa);
+    std::vector<Eigen::Vector3d> up;
+    up.reserve(accel.size());
+    for (const auto& a : accel) up.push_back(ra.cal.apply(a).normalized());
+    ahrs::calibration::EllipsoidFitOptions o;
+    o.aid_up = up;
+    auto r = ahrs::calibration::fit_ellipsoid(p, o);
+    benchmark::DoNotOptimize(r);
+    if (!r.ok || r.aided == 0) state.SkipWithError("aided fit failed");
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(p.size()));
+}
+
 BENCHMARK(BM_EllipsoidDorveaux10k_Baseline)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EllipsoidAlgebraic10k)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EllipsoidBest10k)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EllipsoidBestAccelAided10k)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -65,6 +65,17 @@ struct EllipsoidFitOptions {
   double max_condition = 1e7;
   // false: only the full model, never a constrained fallback (ok = false instead).
   bool allow_constrained = true;
+  // best, full model, a magnetometer aided by the accelerometer: one entry per input point,
+  // the unit direction of the specific force measured at the same instant (gravity, up, while
+  // still) in calibrated accel axes, or a zero vector where there is none. The angle between
+  // the earth field and gravity is the same in every attitude, so each aided point adds the
+  // residual n . (R^T up) - cos(angle), n the calibrated field direction, R the rotation from
+  // the mag's axes into the accel's (fitted, with the angle, alongside A and b). That pins the
+  // offset and scale along the axis of a partial (hemisphere) coverage, which the norm alone
+  // leaves correlated. The two residual kinds are weighted by their robust spreads, and aided
+  // points whose direction residual is an outlier (motion) keep only their norm. Empty: not
+  // aided.
+  std::span<const Eigen::Vector3d> aid_up;
 };
 
 struct EllipsoidFitResult {
@@ -84,6 +95,14 @@ struct EllipsoidFitResult {
   int iterations = 0;        // LM iterations (best) or Dorveaux iterations
   // Per input point: true if it is in the final fit (false: non-finite or rejected outlier).
   std::vector<bool> used_mask;
+  // Aided fits (opts.aid_up): the points whose direction residual is in the fit, the fitted
+  // field dip against the accel's up [deg] (positive: the field points below the horizon), the
+  // rotation from the calibrated mag axes into the accel axes, and why the aid was not used
+  // (empty when it was, or when none was given).
+  std::size_t aided = 0;
+  double aid_dip_deg = 0.0;
+  Eigen::Matrix3d aid_R_accel_from_mag = Eigen::Matrix3d::Identity();
+  std::string aid_note;
 };
 
 // Fits the ellipsoid. Never throws on bad data (ok = false and error instead); never crashes.
