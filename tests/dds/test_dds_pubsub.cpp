@@ -208,11 +208,11 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   EXPECT_LT(wall_s, 6.0 * 1.5 + 5.0);
 }
 
-// No sample lost at 1 kHz to a healthy reliable subscriber. AHRS_DDS_SOAK_S sets the length
-// (default 5 s in the suite; the figure is 60: AHRS_DDS_SOAK_S=60).
-TEST(DdsFaults, NoSampleLostAt1kHzToAReliableSubscriber) {
+// No sample lost at 1 kHz for 60 s (the figure) to a healthy reliable subscriber in
+// another process. AHRS_DDS_SOAK_S sets another length (e.g. 600 for a longer soak).
+TEST(DdsFaults, NoSampleLostAt1kHzFor60sToAReliableSubscriber) {
   const char* env = std::getenv("AHRS_DDS_SOAK_S");
-  const int soak_s = env ? std::max(1, std::atoi(env)) : 5;
+  const int soak_s = env ? std::max(1, std::atoi(env)) : 60;
   TempDir dir;
   const int domain = test_domain();
   auto sink = make_dds_sink(params(domain));
