@@ -1,10 +1,10 @@
 // DDS latency at 1 kHz: sample timestamp -> subscriber receipt, p50 / p99, for the ahrs sink
 // (ahrs/attitude, written by make_dds_sink together with rt/imu/data and rt/imu/mag) next to a
 // bare Fast DDS ping of a same-sized message (129-byte payload) on the same transport, measured
-// in the same run. Transports: data-sharing, shared memory, UDP loopback. Target: ahrs p99 within
-// 1.5x the bare p99 (counter p99_vs_bare on the ahrs rows).
+// in the same run, interleaved in 0.5 s blocks. Transports: data-sharing, shared memory, UDP
+// loopback. Target: ahrs p99 within 1.5x the bare p99 (counter p99_vs_bare).
 //
-//   build-dds/tools/bench/bench_dds [--benchmark_filter=...]
+//   build/tools/bench/bench_dds [--benchmark_filter=...] [--benchmark_repetitions=N]
 //
 // Publisher and subscriber are two participants in this process with Fast DDS intra-process
 // delivery switched off, so samples really cross the transport under test.
@@ -34,8 +34,9 @@ namespace dds = ahrs::drivers::dds;
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 
-constexpr int kWarmup = 300;     // samples dropped while discovery and buffers settle
-constexpr int kMeasured = 3000;  // 3 s at 1 kHz
+constexpr int kWarmup = 300;      // samples per side dropped while discovery and buffers settle
+constexpr int kMeasured = 10000;  // per side: 20 s at 1 kHz in all, alternating
+constexpr int kBlock = 500;       // samples per block of one side
 constexpr double kRateHz = 1000.0;
 
 enum class Transport { kDataSharing, kSharedMemory, kUdp };
@@ -154,7 +155,7 @@ template <class Publish>
 void paced(Publish&& publish) {
   const auto period = std::chrono::nanoseconds(static_cast<long long>(1e9 / kRateHz));
   auto next = std::chrono::steady_clock::now();
-  for (int k = 0; k < kWarmup + kMeasured; ++k) {
+  for (int k = 0; k < 2 * (kWarmup + kMeasured); ++k) {
     std::this_thread::sleep_until(next);
     next += period;
     publish(k);
@@ -162,79 +163,72 @@ void paced(Publish&& publish) {
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
 }
 
-std::map<Transport, double>& bare_p99_us() {
-  static std::map<Transport, double> m;
-  return m;
+void report(benchmark::State& state, const std::string& prefix, const std::vector<double>& lat,
+            int sent, int received) {
+  state.counters[prefix + "p50_us"] = percentile(lat, 0.50);
+  state.counters[prefix + "p99_us"] = percentile(lat, 0.99);
+  state.counters[prefix + "max_us"] = lat.empty() ? 0.0 : *std::max_element(lat.begin(), lat.end());
+  state.counters[prefix + "lost"] = sent - received;
 }
 
-void report(benchmark::State& state, const std::vector<double>& lat, int sent, int received) {
-  state.counters["p50_us"] = percentile(lat, 0.50);
-  state.counters["p99_us"] = percentile(lat, 0.99);
-  state.counters["max_us"] = lat.empty() ? 0.0 : *std::max_element(lat.begin(), lat.end());
-  state.counters["lost"] = sent - received;
-}
-
-void BM_BarePing(benchmark::State& state) {
+// Bare ping and ahrs sink on one transport, both set up at once and published in alternating
+// blocks of kBlock samples (bare, ahrs, bare, ...), so that whatever else the shared machine
+// does in those seconds falls on both alike; each side's percentiles pool its blocks.
+void BM_Latency(benchmark::State& state) {
   const auto t = static_cast<Transport>(state.range(0));
   const int domain = 220 + static_cast<int>(state.range(0));
   for (auto _ : state) {
-    dds::Participant sub(params(t, domain), "bench_sub");
-    dds::Participant pub(params(t, domain), "bench_pub");
-    LatencyListener<Ping> listener;
-    sub.topic("bench/ping", fdds::TypeSupport(new PingType()));
-    fdds::DataReader* reader = sub.create_reader("bench/ping", reader_qos(sub, t));
-    reader->set_listener(&listener);
-    fdds::DataWriterQos wq = pub.writer_qos(dds::kTopicAttitude);
+    // bare: a ping writer and reader in two participants
+    dds::Participant bare_sub(params(t, domain), "bench_bare_sub");
+    dds::Participant bare_pub(params(t, domain), "bench_bare_pub");
+    LatencyListener<Ping> bare_listener;
+    bare_sub.topic("bench/ping", fdds::TypeSupport(new PingType()));
+    fdds::DataReader* bare_reader = bare_sub.create_reader("bench/ping", reader_qos(bare_sub, t));
+    bare_reader->set_listener(&bare_listener);
+    fdds::DataWriterQos wq = bare_pub.writer_qos(dds::kTopicAttitude);
     if (t != Transport::kDataSharing) wq.data_sharing().off();
-    pub.topic("bench/ping", fdds::TypeSupport(new PingType()));
-    fdds::DataWriter* writer = pub.create_writer("bench/ping", wq);
-    wait_matched(reader);
-    Ping ping;
-    paced([&](int) {
-      ping.stamp_ns = ahrs::monotonic_now_ns();
-      writer->write(&ping);
-    });
-    reader->set_listener(nullptr);
-    const auto lat = listener.measured();
-    report(state, lat, kWarmup + kMeasured, listener.received());
-    bare_p99_us()[t] = percentile(lat, 0.99);
-  }
-  state.SetLabel(name(t));
-}
-
-void BM_AhrsSink(benchmark::State& state) {
-  const auto t = static_cast<Transport>(state.range(0));
-  const int domain = 225 + static_cast<int>(state.range(0));
-  for (auto _ : state) {
+    bare_pub.topic("bench/ping", fdds::TypeSupport(new PingType()));
+    fdds::DataWriter* bare_writer = bare_pub.create_writer("bench/ping", wq);
+    // ahrs: the sink (its own participant) and a reader of ahrs/attitude
     dds::Participant sub(params(t, domain), "bench_sub");
     LatencyListener<dds::AttitudeMsg> listener;
-    fdds::DataReaderQos rq = reader_qos(sub, t);
-    fdds::DataReader* reader = sub.create_reader(dds::kTopicAttitude, rq);
+    fdds::DataReader* reader = sub.create_reader(dds::kTopicAttitude, reader_qos(sub, t));
     reader->set_listener(&listener);
     auto sink = dds::make_dds_sink(params(t, domain));
+    wait_matched(bare_reader);
     wait_matched(reader);
+    Ping ping;
     ahrs::AttitudeRecord a;
     ahrs::ImuSample s;
     s.flags =
         ahrs::sample_flags::kHasGyro | ahrs::sample_flags::kHasAccel | ahrs::sample_flags::kHasMag;
+    int bare_sent = 0, ahrs_sent = 0;
     paced([&](int k) {
-      a.seq = static_cast<std::uint64_t>(k);
-      a.t_ns = s.t_ns = ahrs::monotonic_now_ns();  // the sample timestamp
-      sink->on_attitude(a, s);
+      if ((k / kBlock) % 2 == 0) {
+        ping.stamp_ns = ahrs::monotonic_now_ns();
+        bare_writer->write(&ping);
+        ++bare_sent;
+      } else {
+        a.seq = static_cast<std::uint64_t>(ahrs_sent++);
+        a.t_ns = s.t_ns = ahrs::monotonic_now_ns();  // the sample timestamp
+        sink->on_attitude(a, s);
+      }
     });
+    bare_reader->set_listener(nullptr);
     reader->set_listener(nullptr);
-    const auto lat = listener.measured();
-    report(state, lat, kWarmup + kMeasured, listener.received());
-    const double bare = bare_p99_us()[t];
-    if (bare > 0) state.counters["p99_vs_bare"] = percentile(lat, 0.99) / bare;
+    const auto bare = bare_listener.measured(), ahrs_lat = listener.measured();
+    report(state, "bare_", bare, bare_sent, bare_listener.received());
+    report(state, "ahrs_", ahrs_lat, ahrs_sent, listener.received());
+    const double bare_p99 = percentile(bare, 0.99);
+    if (bare_p99 > 0) state.counters["p99_vs_bare"] = percentile(ahrs_lat, 0.99) / bare_p99;
+    const double bare_p50 = percentile(bare, 0.50);
+    if (bare_p50 > 0) state.counters["p50_vs_bare"] = percentile(ahrs_lat, 0.50) / bare_p50;
     sink->close();
   }
   state.SetLabel(name(t));
 }
 
-// Bare first, so the ahrs row can report its ratio against the same run's bare figure.
-BENCHMARK(BM_BarePing)->Arg(0)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
-BENCHMARK(BM_AhrsSink)->Arg(0)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_Latency)->Arg(0)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 
