@@ -618,6 +618,9 @@ dds:
   # also offer Fast DDS's shared-memory transport (off: with Fast DDS 2.9.1 a subscriber restarted after a kill -9 can stop receiving, and it was not faster here; docs/dds.md)
   shared_memory: false
 
+  # deliver ahrs/attitude, ahrs/calibration and ahrs/status by Fast DDS data-sharing between processes on this host (AUTOMATIC on every writer and reader; off: with Fast DDS 2.9.1 a subscriber killed mid-stream can terminate the publisher; docs/dds.md)
+  data_sharing: false
+
   # DDS-Security
   security:
     # authenticate, access-control and encrypt (needs all files below)

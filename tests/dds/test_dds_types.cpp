@@ -297,6 +297,15 @@ TEST(DdsParticipant, ProfilesSetEveryTopicsQosExplicitly) {
   EXPECT_EQ(imu.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
   EXPECT_EQ(imu.history().depth, 100);
   EXPECT_EQ(imu.data_sharing().kind(), fdds::OFF);
+  // dds.data_sharing turns it on for every writer and reader, the rest of the QoS unchanged.
+  DdsParams ds = p;
+  ds.data_sharing = true;
+  Participant part_ds(ds, "qos_test_ds");
+  EXPECT_EQ(part_ds.writer_qos(kTopicAttitude).data_sharing().kind(), fdds::AUTO);
+  EXPECT_EQ(part_ds.reader_qos(kTopicAttitude).data_sharing().kind(), fdds::AUTO);
+  EXPECT_EQ(part_ds.writer_qos(kTopicCalibration).durability().kind,
+            fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  EXPECT_EQ(part_ds.writer_qos(kTopicAttitude).history().depth, 1000);
 }
 
 TEST(DdsConfig, BadValuesNameTheKey) {

@@ -128,6 +128,7 @@ dds::DdsParams params(Transport t, int domain) {
   p.enabled = true;
   p.domain_id = domain;
   p.shared_memory = t != Transport::kUdp;
+  p.data_sharing = t == Transport::kDataSharing;
   // Fast DDS numbers the participants of one process upwards and never reuses an id, and the
   // localhost scope probes ids 0..localhost_participants-1: with --benchmark_repetitions this
   // process creates up to 4 per repetition, so probe the whole range.

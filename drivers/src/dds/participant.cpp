@@ -235,6 +235,8 @@ fdds::DataWriterQos Participant::writer_qos(std::string_view topic_name) const {
   const std::string profile = "ahrs.writer." + std::string(topic_name);
   if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
     throw Error("dds.profiles_file: no data_writer profile '" + profile + "'");
+  // AUTOMATIC: Fast DDS uses it where it can (bounded types, no security) and not elsewhere.
+  if (params_.data_sharing) qos.data_sharing().automatic();
   return qos;
 }
 
@@ -243,6 +245,7 @@ fdds::DataReaderQos Participant::reader_qos(std::string_view topic_name) const {
   const std::string profile = "ahrs.reader." + std::string(topic_name);
   if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
     throw Error("dds.profiles_file: no data_reader profile '" + profile + "'");
+  if (params_.data_sharing) qos.data_sharing().automatic();
   return qos;
 }
 

@@ -47,6 +47,9 @@ struct DdsParams {
   // Off by default: Fast DDS 2.9.1's shared-memory transport does not survive a subscriber
   // killed mid-stream (docs/dds.md, "Shared memory and data-sharing").
   bool shared_memory = false;
+  // Off by default for the same reason: a reader killed while it holds its notification lock
+  // makes a 2.9.1 writer throw from its own threads.
+  bool data_sharing = false;
   SecurityParams security;
 
   template <class V>
@@ -81,6 +84,10 @@ struct DdsParams {
     v("shared_memory", shared_memory,
       "also offer Fast DDS's shared-memory transport (off: with Fast DDS 2.9.1 a subscriber "
       "restarted after a kill -9 can stop receiving, and it was not faster here; docs/dds.md)");
+    v("data_sharing", data_sharing,
+      "deliver ahrs/attitude, ahrs/calibration and ahrs/status by Fast DDS data-sharing between "
+      "processes on this host (AUTOMATIC on every writer and reader; off: with Fast DDS 2.9.1 a "
+      "subscriber killed mid-stream can terminate the publisher; docs/dds.md)");
     v("security", security, "DDS-Security");
   }
 };
