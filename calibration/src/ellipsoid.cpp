@@ -308,27 +308,31 @@ double scaled_condition(const MatX& JtJ) {
   return hi / lo;
 }
 
-// Levenberg-Marquardt with Marquardt's diagonal scaling; bounded iterations.
-GeoState levenberg_marquardt(Model m, GeoState s, const Points& p, const std::vector<char>& use,
-                             double target, int max_iter, int& iterations) {
+// Levenberg-Marquardt with Marquardt's diagonal scaling; bounded iterations (the number made in
+// `iterations`). normal(s, H, g) sets the normal matrix and gradient at s, cost(s) is the cost,
+// step(s, delta) the state moved by delta.
+template <class Mat, class Vec, class State, class Normal, class Cost, class Step>
+State lm_minimise(State s, int max_iter, int& iterations, Normal&& normal, Cost&& cost,
+                  Step&& step) {
   double lambda = 1e-3;
-  double c = cost(s, p, use, target);
-  MatX JtJ;
-  VecX Jte;
+  double c = cost(s);
+  Mat H;
+  Vec g;
+  iterations = 0;
   for (int it = 0; it < max_iter; ++it) {
     iterations = it + 1;
-    normal_equations(m, s, p, use, target, JtJ, Jte);
+    normal(s, H, g);
     bool improved = false;
     for (int tries = 0; tries < 12 && !improved; ++tries) {
-      MatX H = JtJ;
-      H.diagonal() += lambda * JtJ.diagonal().cwiseMax(1e-12);
-      const VecX delta = H.ldlt().solve(-Jte);
+      Mat Hl = H;
+      Hl.diagonal() += lambda * H.diagonal().cwiseMax(1e-12);
+      const Vec delta = Hl.ldlt().solve(-g);
       if (!delta.allFinite()) {
         lambda *= 10.0;
         continue;
       }
-      const GeoState trial = apply_step(m, s, delta);
-      const double ct = cost(trial, p, use, target);
+      const State trial = step(s, delta);
+      const double ct = cost(trial);
       if (std::isfinite(ct) && ct <= c) {
         const double rel = (c - ct) / std::max(c, 1e-300);
         s = trial;
@@ -345,6 +349,15 @@ GeoState levenberg_marquardt(Model m, GeoState s, const Points& p, const std::ve
     if (!improved) return s;  // no step lowers the cost: converged to machine precision
   }
   return s;
+}
+
+GeoState levenberg_marquardt(Model m, GeoState s, const Points& p, const std::vector<char>& use,
+                             double target, int max_iter, int& iterations) {
+  return lm_minimise<MatX, VecX>(
+      s, max_iter, iterations,
+      [&](const GeoState& st, MatX& H, VecX& g) { normal_equations(m, st, p, use, target, H, g); },
+      [&](const GeoState& st) { return cost(st, p, use, target); },
+      [&](const GeoState& st, const VecX& d) { return apply_step(m, st, d); });
 }
 
 // ---- best aided by the accelerometer (opts.aid_up) ----
@@ -447,37 +460,12 @@ void aid_normal_equations(const AidProblem& pr, const AidState& s, Mat13& H, Vec
 }
 
 AidState aid_levenberg_marquardt(const AidProblem& pr, AidState s, int max_iter, int& iterations) {
-  double lambda = 1e-3;
-  double c = aid_cost(pr, s);
-  Mat13 H;
-  Vec13 g;
-  for (int it = 0; it < max_iter; ++it) {
-    ++iterations;
-    aid_normal_equations(pr, s, H, g);
-    bool improved = false;
-    for (int tries = 0; tries < 12 && !improved; ++tries) {
-      Mat13 Hl = H;
-      Hl.diagonal() += lambda * H.diagonal().cwiseMax(1e-12);
-      const Vec13 delta = Hl.ldlt().solve(-g);
-      if (!delta.allFinite()) {
-        lambda *= 10.0;
-        continue;
-      }
-      const AidState trial = aid_step(s, delta);
-      const double ct = aid_cost(pr, trial);
-      if (std::isfinite(ct) && ct <= c) {
-        const double rel = (c - ct) / std::max(c, 1e-300);
-        s = trial;
-        c = ct;
-        lambda = std::max(lambda / 3.0, 1e-12);
-        improved = true;
-        if (rel < 1e-10 || delta.norm() < 1e-9) return s;
-      } else {
-        lambda *= 4.0;
-      }
-    }
-    if (!improved) return s;
-  }
+  int it = 0;
+  s = lm_minimise<Mat13, Vec13>(
+      s, max_iter, it,
+      [&](const AidState& st, Mat13& H, Vec13& g) { aid_normal_equations(pr, st, H, g); },
+      [&](const AidState& st) { return aid_cost(pr, st); }, aid_step);
+  iterations += it;
   return s;
 }
 

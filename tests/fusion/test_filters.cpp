@@ -28,6 +28,18 @@ drivers::SimParams moving(double duration_s = 40.0) {
   return p;
 }
 
+// A still IMU at roll, pitch, yaw [deg].
+drivers::SimParams still_at(const double (&rpy_deg)[3], double rate_hz, double duration_s) {
+  drivers::SimParams p;
+  p.rate_hz = rate_hz;
+  p.duration_s = duration_s;
+  p.motion.kind = "static";
+  p.motion.initial_roll_deg = rpy_deg[0];
+  p.motion.initial_pitch_deg = rpy_deg[1];
+  p.motion.initial_yaw_deg = rpy_deg[2];
+  return p;
+}
+
 // Startup: whatever the first attitude (upside down included), each filter is within 2 deg of
 // the truth 2 s after its first sample, in 9D, heading included.
 TEST(FilterStartup, ConvergesFromAnyAttitudeWithinTwoSeconds) {
@@ -35,15 +47,8 @@ TEST(FilterStartup, ConvergesFromAnyAttitudeWithinTwoSeconds) {
       {0, 0, 30}, {180, 0, -120}, {90, 45, 170}, {-150, -60, 10}, {179.9, 0.1, 0}};
   for (const auto& name : all_filters()) {
     for (const auto& a : attitudes) {
-      drivers::SimParams p;
-      p.rate_hz = 200.0;
-      p.duration_s = 2.0;
-      p.motion.kind = "static";
-      p.motion.initial_roll_deg = a[0];
-      p.motion.initial_pitch_deg = a[1];
-      p.motion.initial_yaw_deg = a[2];
       auto f = make(name, true);
-      const auto samples = simulate(p);
+      const auto samples = simulate(still_at(a, 200.0, 2.0));
       for (const auto& s : samples) f->update(s);
       EXPECT_LT(error_of(*f, samples.back()).total, 2.0 * kDeg)
           << name << " from roll " << a[0] << " pitch " << a[1] << " yaw " << a[2];
@@ -57,13 +62,7 @@ TEST(FilterStartup, ConvergesFromAnyAttitudeWithinTwoSeconds) {
 TEST(FilterStartup, AhrsFirstSamplesSetTheAttitudeAtOnce) {
   const double attitudes[][3] = {{0, 0, 120}, {30, -20, -150}, {-160, 40, 60}};
   for (const auto& a : attitudes) {
-    drivers::SimParams p;
-    p.rate_hz = 1000.0;
-    p.duration_s = 0.5;
-    p.motion.kind = "static";
-    p.motion.initial_roll_deg = a[0];
-    p.motion.initial_pitch_deg = a[1];
-    p.motion.initial_yaw_deg = a[2];
+    drivers::SimParams p = still_at(a, 1000.0, 0.5);
     p.mag.rate_hz = 100.0;
     const auto samples = simulate(p);
     auto f = make("ahrs", true);
