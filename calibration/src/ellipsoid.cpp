@@ -469,28 +469,43 @@ AidState aid_levenberg_marquardt(const AidProblem& pr, AidState s, int max_iter,
   return s;
 }
 
-double median(std::vector<double> v);
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
 
-// Robust standard deviation (1.4826 MAD) and median of the values where mask is set.
-void robust_spread(const std::vector<double>& e, const std::vector<char>& mask, double& med,
-                   double& sigma) {
+// Median and robust standard deviation (1.4826 MAD) of the values where mask is set (all of them
+// without a mask).
+struct Spread {
+  double median = 0.0, sigma = 0.0;
+};
+Spread robust_spread(const std::vector<double>& e, const std::vector<char>* mask = nullptr) {
   std::vector<double> v;
+  v.reserve(e.size());
   for (std::size_t i = 0; i < e.size(); ++i)
-    if (mask[i]) v.push_back(e[i]);
-  med = median(v);
-  for (auto& x : v) x = std::abs(x - med);
-  sigma = 1.4826 * median(v);
+    if (!mask || (*mask)[i]) v.push_back(e[i]);
+  Spread sp;
+  sp.median = median(v);
+  for (auto& x : v) x = std::abs(x - sp.median);
+  sp.sigma = 1.4826 * median(v);
+  return sp;
 }
 
 // Refines a full-model best fit with the accelerometer's directions. Returns false (and why)
 // when the directions do not determine the extra parameters; s is then unchanged.
 bool aided_refine(const Points& p, std::span<const Vector3d> up, const std::vector<char>& use,
                   const EllipsoidFitOptions& opts, GeoState& s, EllipsoidFitResult& r) {
+  // A used point with a unit direction (zero: none).
+  auto has_up = [&](std::size_t i) {
+    const double nu = up[i].norm();
+    return use[i] && std::isfinite(nu) && std::abs(nu - 1.0) < 1e-3;
+  };
   AidProblem pr{p, up, use, std::vector<char>(p.size(), 0)};
   std::size_t n_aid = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const double nu = up[i].norm();
-    pr.aid_use[i] = use[i] && std::isfinite(nu) && std::abs(nu - 1.0) < 1e-3;
+    pr.aid_use[i] = has_up(i);
     n_aid += pr.aid_use[i] ? 1 : 0;
   }
   if (n_aid < kMinPoints) {
@@ -514,14 +529,11 @@ bool aided_refine(const Points& p, std::span<const Vector3d> up, const std::vect
   for (int round = 0; round < 2; ++round) {
     for (std::size_t i = 0; i < p.size(); ++i) {
       e1[i] = use[i] ? point_residual(a.g, p[i], 1.0) : 0.0;
-      const double nu = up[i].norm();
-      const bool has = use[i] && std::isfinite(nu) && std::abs(nu - 1.0) < 1e-3;
-      e2[i] = has ? aid_jacobian(a, p[i], up[i], nullptr) : 0.0;
-      pr.aid_use[i] = has;
+      pr.aid_use[i] = has_up(i);
+      e2[i] = pr.aid_use[i] ? aid_jacobian(a, p[i], up[i], nullptr) : 0.0;
     }
-    double m1 = 0.0, s1 = 0.0, m2 = 0.0, s2 = 0.0;
-    robust_spread(e1, use, m1, s1);
-    robust_spread(e2, pr.aid_use, m2, s2);
+    const Spread sp1 = robust_spread(e1, &use), sp2 = robust_spread(e2, &pr.aid_use);
+    const double s1 = sp1.sigma, m2 = sp2.median, s2 = sp2.sigma;
     if (!(s1 > 0.0) || !(s2 > 0.0)) {
       r.aid_note = "no spread in the residuals to weight them by";
       return false;
@@ -562,13 +574,6 @@ bool aided_refine(const Points& p, std::span<const Vector3d> up, const std::vect
   r.aid_R_accel_from_mag = a.R;
   r.iterations += iterations;
   return true;
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
 }
 
 // Equal-area cells: 10 bands of equal height in z (Archimedes) times 10 sectors in longitude.
@@ -843,21 +848,18 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
       // Reject |e - median| > k * 1.4826 MAD over all points; stop when nothing changes.
       std::vector<double> e(n.p.size());
       for (std::size_t i = 0; i < n.p.size(); ++i) e[i] = point_residual(s, n.p[i], 1.0);
-      const double med = median(e);
-      std::vector<double> dev(e.size());
-      for (std::size_t i = 0; i < e.size(); ++i) dev[i] = std::abs(e[i] - med);
-      const double sigma = std::max(1.4826 * median(dev), 1e-9);
+      const Spread sp = robust_spread(e);
+      const double sigma = std::max(sp.sigma, 1e-9);
       std::vector<char> next(e.size());
       std::size_t kept = 0;
       for (std::size_t i = 0; i < e.size(); ++i) {
-        next[i] = dev[i] <= opts.outlier_sigma * sigma;
+        next[i] = std::abs(e[i] - sp.median) <= opts.outlier_sigma * sigma;
         kept += next[i] ? 1 : 0;
       }
       if (kept < kMinPoints || next == use) break;
       use = next;
       rejected = e.size() - kept;
     }
-    bool aided = false;
     if (m == Model::kFull && !opts.aid_up.empty()) {
       if (opts.aid_up.size() != points.size()) {
         r.error = "aid_up has " + std::to_string(opts.aid_up.size()) + " directions for " +
@@ -866,7 +868,7 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
       }
       std::vector<Vector3d> up(x.size());
       for (std::size_t i = 0; i < x.size(); ++i) up[i] = opts.aid_up[index[i]];
-      aided = aided_refine(n.p, up, use, opts, s, r);
+      aided_refine(n.p, up, use, opts, s, r);  // s unchanged (and r.aid_note why) if not
     }
     MatX JtJ;
     VecX Jte;
@@ -889,7 +891,6 @@ EllipsoidFitResult fit_ellipsoid(std::span<const Eigen::Vector3d> points,
     r.model = model_name(m);
     r.condition = cond;
     r.iterations += iterations;
-    if (!aided) r.aided = 0;
     r.rejected += rejected;
     double radius = opts.field_radius;
     scale_to_radius(r.cal, radius);

@@ -150,7 +150,7 @@ void AhrsFilter::update(const ImuSample& s) {
   // decides: the periods, hence the inclination, are the same with and without a mag.
   bool first = false;
   if (s.has(kHasAccel) && !zero3(s.accel_m_s2)) {
-    first = !s_.acc_lp.running && s_.acc_lp.warmup_s == 0.0;
+    first = !s_.acc_lp.started();
     accel_sample(eig(s.accel_m_s2), dt_s);
   } else {
     s_.flags |= af::kAccelIgnored;
@@ -166,7 +166,7 @@ void AhrsFilter::update(const ImuSample& s) {
     // The first field after the first accel (a slower mag starts later) sets the heading at
     // once instead of at the end of the period. The periods stay as they are, so the
     // inclination is the same with and without a mag.
-    if (s_.k_mag_init == 1.0 && !first && (s_.acc_lp.running || s_.acc_lp.warmup_s > 0.0)) {
+    if (s_.k_mag_init == 1.0 && !first && s_.acc_lp.started()) {
       mag_step_on_period(q_earth6_from_body().toRotationMatrix());
       mp = State::MagPeriod{};
     }

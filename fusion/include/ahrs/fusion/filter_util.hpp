@@ -205,6 +205,8 @@ struct LowPass2 {
   bool running = false;
 
   void reset() { *this = LowPass2{}; }
+  // Has had an input (averaging or running).
+  bool started() const { return running || warmup_s > 0.0; }
 
   const std::array<double, N>& step(const double* x, const Butter2& c, double tau_s, double dt_s) {
     if (!running) [[unlikely]]
