@@ -591,7 +591,7 @@ dds:
   # DDS domain; only participants in the same domain meet [range 0.0 .. 232.0]
   domain_id: 0
 
-  # discovery scope: localhost (UDP on 127.0.0.1, unicast discovery, no multicast; plus shared memory if shared_memory is on) or network (UDP on network_interfaces; multicast discovery unless network_peers or a discovery server is set) (localhost | network)
+  # discovery scope: localhost (shared memory if shared_memory is on, plus UDP on 127.0.0.1, unicast discovery, no multicast) or network (UDP on network_interfaces; multicast discovery unless network_peers or a discovery server is set) (localhost | network)
   scope: "localhost"
 
   # Fast DDS XML QoS profiles (empty: the shipped config/dds/ahrs_qos.xml, compiled in)
@@ -615,8 +615,8 @@ dds:
   # network scope: discover through the Fast DDS discovery server (id 0) at this IPv4:port, no multicast (empty: no); `fastdds discovery -i 0 -l IP -p PORT` or another ahrs with discovery_server_listen can be the server
   discovery_server: ""
 
-  # also offer Fast DDS's shared-memory transport (off: with Fast DDS 2.9.1 a subscriber restarted after a kill -9 can stop receiving, and it was not faster here; docs/dds.md)
-  shared_memory: false
+  # also use Fast DDS's shared-memory transport between processes on this host (each participant takes an id whose port no killed process left behind; docs/dds.md)
+  shared_memory: true
 
   # deliver ahrs/attitude, ahrs/calibration and ahrs/status by Fast DDS data-sharing between processes on this host (AUTOMATIC on every writer and reader; off: with Fast DDS 2.9.1 a subscriber killed mid-stream can terminate the publisher; docs/dds.md)
   data_sharing: false

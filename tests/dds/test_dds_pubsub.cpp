@@ -6,10 +6,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <set>
 #include <thread>
 
 #include "ahrs/core/config.hpp"
 #include "ahrs/drivers/dds/dds.hpp"
+#include "ahrs/drivers/dds/participant.hpp"
 #include "dds_fixtures.hpp"
 #include "dds_test_util.hpp"
 
@@ -174,14 +177,34 @@ TEST(DdsInterop, CycloneDdsSubscriberReadsRosImuFromAhrs) {
 }
 #endif
 
+// The shared-memory ports of `domain` that a running participant holds.
+std::set<std::uint32_t> live_shm_ports(int domain) {
+  std::set<std::uint32_t> ports;
+  for (int id = 0; id < 120; ++id) {
+    const std::uint32_t port = shm_user_port(domain, id);
+    if (shm_port_state(port) == ShmPortState::kLive) ports.insert(port);
+  }
+  return ports;
+}
+
+std::set<std::uint32_t> minus(std::set<std::uint32_t> a, const std::set<std::uint32_t>& b) {
+  for (auto x : b) a.erase(x);
+  return a;
+}
+
 TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   TempDir dir;
   const int domain = test_domain();
-  auto sink = make_dds_sink(params(domain));
+  const DdsParams p = params(domain);
+  ASSERT_TRUE(p.shared_memory);  // the default: the case Fast DDS 2.9.1 gets wrong
+  auto sink = make_dds_sink(p);
+  const auto publisher_ports = live_shm_ports(domain);
+  EXPECT_EQ(publisher_ports.size(), 1u);
   constexpr double kRateHz = 1000.0;
   constexpr std::uint64_t kSamples = 6000;  // 6 s
   const auto t0 = std::chrono::steady_clock::now();
   PacedPublisher pub(*sink, kRateHz, kSamples);
+  std::set<std::uint32_t> first_ports;
   {
     Child first(echo_args(domain, "ahrs/attitude", 1000000, 60), dir.path().string());
     // Let it receive for a while, then kill it without any chance to clean up.
@@ -190,11 +213,26 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
     while (lines_of(first.out()) < 1000 && std::chrono::steady_clock::now() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     EXPECT_GE(lines_of(first.out()), 1000) << "first subscriber never received\n" << first.err();
+    first_ports = minus(live_shm_ports(domain), publisher_ports);
     first.kill(SIGKILL);
     first.wait(5);
   }
+  ASSERT_EQ(first_ports.size(), 1u);
+  const std::uint32_t killed_port = *first_ports.begin();
+  EXPECT_NE(shm_port_state(killed_port), ShmPortState::kLive);
   Child second(echo_args(domain, "ahrs/attitude", 1000, 30), dir.path().string());
+  // The restarted subscriber takes another port than the one its predecessor left (Fast DDS
+  // alone would reopen that one, under a writer that still maps the old segment).
+  std::set<std::uint32_t> second_ports;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (second_ports.empty() && second.running() && std::chrono::steady_clock::now() < deadline) {
+    second_ports = minus(live_shm_ports(domain), publisher_ports);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   ASSERT_EQ(second.wait(40), 0) << second.err();
+  EXPECT_EQ(second_ports.size(), 1u);
+  EXPECT_FALSE(second_ports.contains(killed_port))
+      << "the restarted subscriber reopened the killed one's port " << killed_port;
   const auto lines = json_lines(second.out());
   ASSERT_EQ(lines.size(), 1000u);
   expect_consecutive_attitudes(lines, 1'000'000);
@@ -202,8 +240,10 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // The publisher kept its pace through the kill: a writer that blocked on the dead reader would
-  // wait for its lease (10 s) or the blocking time of a full history.
+  // wait for its lease (10 s), for the blocking time of a full history, or, on a shared-memory
+  // port rebuilt under it, for Fast DDS's one-second health check.
   EXPECT_EQ(pub.published(), kSamples);
+  std::printf("longest on_attitude call: %.3f ms\n", pub.max_call_s() * 1e3);
   EXPECT_LT(pub.max_call_s(), 0.5) << "a write blocked";
   EXPECT_LT(wall_s, 6.0 * 1.5 + 5.0);
 }

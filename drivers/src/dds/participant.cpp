@@ -1,6 +1,11 @@
 // Participant set-up: profiles, then transports for the discovery scope, then security.
 #include "ahrs/drivers/dds/participant.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
@@ -75,7 +80,83 @@ void add_security(const SecurityParams& s, fdds::DomainParticipantQos& qos) {
   p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
 }
 
+// Shared-memory port hygiene (docs/dds.md, "Shared memory after a crash"). Fast DDS 2.9.1 gives
+// each participant a shared-memory port for its user traffic, numbered like the UDP user-unicast
+// port of its participant id, and marks it with a flock()ed file /dev/shm/fastrtps_port<N>_el.
+// A process killed with SIGKILL leaves that file unlocked (a "zombie" port). The next participant
+// to open port N deletes the zombie's segment and creates a new one, while every live writer that
+// talked to the dead process keeps the old segment mapped under the same number: its data for the
+// new participant goes where nobody reads until its watchdog gives up on the port, which costs
+// lost samples and a writer blocked for a second, or, when the writer had already rebuilt the
+// port, nothing arrives at all. Fast DDS numbers a new process's participants from 0, so a
+// restarted subscriber lands on its predecessor's port every time. Instead, a participant with
+// shared memory takes the lowest id whose port has no lock file (neither a live participant's
+// nor a zombie's), never used ports first; ids of this process's participants are skipped too.
+std::mutex shm_ids_mutex;
+std::set<int> shm_ids_in_use;
+
+std::uint32_t user_unicast_port(const fdds::DomainParticipantQos& qos, std::uint32_t domain,
+                                int id) {
+  const auto& p = qos.wire_protocol().port;
+  return p.portBase + p.domainIDGain * domain + p.offsetd3 +
+         p.participantIDGain * static_cast<std::uint32_t>(id);
+}
+
+// The participant id to use (-1: let Fast DDS choose), reserved in shm_ids_in_use.
+int reserve_shm_participant_id(const fdds::DomainParticipantQos& qos, const DdsParams& params) {
+  const auto domain = static_cast<std::uint32_t>(params.domain_id);
+  std::lock_guard lock(shm_ids_mutex);
+  std::vector<ShmPortState> states;
+  for (int id = 0; id < params.localhost_participants; ++id)
+    states.push_back(shm_port_state(user_unicast_port(qos, domain, id)));
+  const int chosen = choose_shm_participant_id(states, shm_ids_in_use);
+  if (chosen >= 0) {
+    shm_ids_in_use.insert(chosen);
+    return chosen;
+  }
+  spdlog::warn(
+      "DDS: every participant id 0..{} on domain {} has a shared-memory port in use or left by a "
+      "killed process ({} of them); Fast DDS picks the id, and a subscriber may miss data from "
+      "writers that knew the dead one (raise dds.localhost_participants, or delete "
+      "/dev/shm/fastrtps_port* when no DDS process runs)",
+      params.localhost_participants - 1, params.domain_id,
+      std::count(states.begin(), states.end(), ShmPortState::kZombie));
+  return -1;
+}
+
+void release_shm_participant_id(int id) {
+  if (id < 0) return;
+  std::lock_guard lock(shm_ids_mutex);
+  shm_ids_in_use.erase(id);
+}
+
 }  // namespace
+
+int choose_shm_participant_id(const std::vector<ShmPortState>& states, const std::set<int>& taken) {
+  int chosen = -1;
+  for (int id = 0; id < static_cast<int>(states.size()); ++id) {
+    if (taken.contains(id)) continue;
+    if (states[id] == ShmPortState::kFree) return id;
+    if (states[id] == ShmPortState::kLeftover && chosen < 0) chosen = id;
+  }
+  return chosen;
+}
+
+ShmPortState shm_port_state(std::uint32_t port) {
+  const std::string segment = "/dev/shm/fastrtps_port" + std::to_string(port);
+  const int fd = ::open((segment + "_el").c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0)
+    return ::access(segment.c_str(), F_OK) == 0 ? ShmPortState::kLeftover : ShmPortState::kFree;
+  // Holding the lock for this instant only sends a concurrent opener on to its next port.
+  const bool unlocked = ::flock(fd, LOCK_EX | LOCK_NB) == 0;
+  ::close(fd);  // releases our lock, if we got it
+  return unlocked ? ShmPortState::kZombie : ShmPortState::kLive;
+}
+
+std::uint32_t shm_user_port(int domain, int participant_id) {
+  return user_unicast_port(fdds::DomainParticipantQos{}, static_cast<std::uint32_t>(domain),
+                           participant_id);
+}
 
 void load_profiles(const DdsParams& params) {
   static std::mutex mutex;
@@ -187,8 +268,13 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
 }
 
 Participant::Participant(const DdsParams& params, const std::string& name) : params_(params) {
-  const fdds::DomainParticipantQos qos = participant_qos(params, name);
+  fdds::DomainParticipantQos qos = participant_qos(params, name);
+  if (params.shared_memory) {
+    shm_participant_id_ = reserve_shm_participant_id(qos, params);
+    qos.wire_protocol().participant_id = shm_participant_id_;
+  }
   participant_ = factory().create_participant(params.domain_id, qos);
+  if (participant_ == nullptr) release_shm_participant_id(shm_participant_id_);
   if (participant_ == nullptr)
     throw Error(params.security.enabled
                     ? "DDS: cannot create the participant: DDS-Security rejected the "
@@ -201,6 +287,7 @@ Participant::Participant(const DdsParams& params, const std::string& name) : par
   if (publisher_ == nullptr || subscriber_ == nullptr) {
     participant_->delete_contained_entities();
     factory().delete_participant(participant_);
+    release_shm_participant_id(shm_participant_id_);
     throw Error("DDS: cannot create the publisher/subscriber");
   }
 }
@@ -212,6 +299,7 @@ Participant::~Participant() {
     spdlog::warn("DDS: could not delete every entity of the participant");
   if (factory().delete_participant(participant_) != ReturnCode_t::RETCODE_OK)
     spdlog::warn("DDS: could not delete the participant");
+  release_shm_participant_id(shm_participant_id_);
 }
 
 fdds::Topic* Participant::topic(std::string_view topic_name, fdds::TypeSupport type) {

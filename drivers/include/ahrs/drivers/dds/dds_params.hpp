@@ -44,9 +44,9 @@ struct DdsParams {
   // or be a client of the server at that address:port. Both empty: not used.
   std::string discovery_server_listen;
   std::string discovery_server;
-  // Off by default: Fast DDS 2.9.1's shared-memory transport does not survive a subscriber
-  // killed mid-stream (docs/dds.md, "Shared memory and data-sharing").
-  bool shared_memory = false;
+  // Fast DDS's shared-memory transport next to UDP. A participant with it takes a participant id
+  // whose port no killed process left behind (docs/dds.md, "Shared memory after a crash").
+  bool shared_memory = true;
   // Off by default for the same reason: a reader killed while it holds its notification lock
   // makes a 2.9.1 writer throw from its own threads.
   bool data_sharing = false;
@@ -59,8 +59,8 @@ struct DdsParams {
     v("domain_id", domain_id, "DDS domain; only participants in the same domain meet",
       config::Range{0, 232});
     v("scope", scope,
-      "discovery scope: localhost (UDP on 127.0.0.1, unicast discovery, no multicast; plus "
-      "shared memory if shared_memory is on) or network (UDP on network_interfaces; multicast "
+      "discovery scope: localhost (shared memory if shared_memory is on, plus UDP on 127.0.0.1, "
+      "unicast discovery, no multicast) or network (UDP on network_interfaces; multicast "
       "discovery unless network_peers or a discovery server is set)",
       config::Choices{{"localhost", "network"}});
     v("profiles_file", profiles_file,
@@ -82,8 +82,8 @@ struct DdsParams {
       "no multicast (empty: no); `fastdds discovery -i 0 -l IP -p PORT` or another ahrs with "
       "discovery_server_listen can be the server");
     v("shared_memory", shared_memory,
-      "also offer Fast DDS's shared-memory transport (off: with Fast DDS 2.9.1 a subscriber "
-      "restarted after a kill -9 can stop receiving, and it was not faster here; docs/dds.md)");
+      "also use Fast DDS's shared-memory transport between processes on this host (each "
+      "participant takes an id whose port no killed process left behind; docs/dds.md)");
     v("data_sharing", data_sharing,
       "deliver ahrs/attitude, ahrs/calibration and ahrs/status by Fast DDS data-sharing between "
       "processes on this host (AUTOMATIC on every writer and reader; off: with Fast DDS 2.9.1 a "

@@ -3,10 +3,13 @@
 // transports of the discovery scope and the DDS-Security properties. Owns every entity it
 // creates and deletes them in order (writers/readers, publisher/subscriber, topics,
 // participant). Throws ahrs::Error when the participant or an entity cannot be created.
+#include <cstdint>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -32,6 +35,21 @@ void load_profiles(const DdsParams& params);
 // The participant QoS this configuration produces (exposed for tests and the benchmark).
 fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::string& name);
 
+// Shared-memory ports (docs/dds.md, "Shared memory after a crash"): the state of Fast DDS's port
+// `port` in /dev/shm, and the port of a participant id with the default port numbers. A
+// participant with shared memory takes the lowest id whose port is kFree, else kLeftover.
+enum class ShmPortState {
+  kFree,      // no segment, no lock file
+  kLeftover,  // a segment without a lock file: closed cleanly, or rebuilt by a writer
+  kLive,      // the lock file is held: a running participant reads it
+  kZombie,    // the lock file is left unlocked: its reader was killed
+};
+ShmPortState shm_port_state(std::uint32_t port);
+std::uint32_t shm_user_port(int domain, int participant_id);
+// Given the state of the port of ids 0..n-1 and the ids this process uses: the lowest kFree id,
+// else the lowest kLeftover one, else -1.
+int choose_shm_participant_id(const std::vector<ShmPortState>& states, const std::set<int>& taken);
+
 class Participant {
  public:
   Participant(const DdsParams& params, const std::string& name);
@@ -53,6 +71,8 @@ class Participant {
   fdds::Topic* topic(std::string_view topic_name, fdds::TypeSupport type);
 
   fdds::DomainParticipant* get() const { return participant_; }
+  // The participant id chosen for shared memory (-1: none, Fast DDS chose it).
+  int shm_participant_id() const { return shm_participant_id_; }
   const DdsParams& params() const { return params_; }
 
  private:
@@ -62,6 +82,7 @@ class Participant {
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
+  int shm_participant_id_ = -1;  // the id chosen for shared memory (-1: Fast DDS's choice)
   std::map<std::string, fdds::Topic*, std::less<>> topics_;
 };
 
