@@ -28,23 +28,25 @@
     <!-- ahrs/attitude: every estimate (up to 1 kHz). Reliable so a healthy subscriber loses
          nothing, KEEP_LAST so a slow or dead one never blocks the writer (the oldest unacked
          sample is dropped instead); volatile (a late joiner wants the next sample, not old
-         ones). 1000 samples = 1 s of repair window at 1 kHz.
+         ones). 4096 samples = 4 s of repair window at 1 kHz, as long as the output queue in front
+         of the publisher: a publisher thread held up for seconds then writes its backlog at full
+         speed, and a healthy subscriber still loses nothing (DdsFaults.TwoSecondPublisherStall...).
          Data-sharing is OFF on every topic although the bounded types allow it: in Fast DDS
          2.9.1 a data-sharing reader killed while it holds its notification mutex makes the
          writer's heartbeat thread throw boost::interprocess_exception ("owner died without
          unlocking?") and terminate the publishing process (reproduced about 1 kill in 6 by
-         DdsFaults.KilledAndRestartedSubscriber...). The samples go by UDP on 127.0.0.1 (the
-         shared-memory transport is off too by default, dds.shared_memory; docs/dds.md). Turn
+         DdsFaults.KilledAndRestartedSubscriber...). The samples go by shared memory (dds.shared_memory, on by
+         default; docs/dds.md) or UDP on 127.0.0.1. Turn
          data-sharing on in your own profiles file (dds.profiles_file) only where no subscriber
          can die. -->
     <data_writer profile_name="ahrs.writer.ahrs/attitude">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>4096</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>1000</max_samples>
+          <max_samples>4096</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>1000</max_samples_per_instance>
-          <allocated_samples>1000</allocated_samples>
+          <max_samples_per_instance>4096</max_samples_per_instance>
+          <allocated_samples>4096</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -60,12 +62,12 @@
     </data_writer>
     <data_reader profile_name="ahrs.reader.ahrs/attitude">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>4096</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>1000</max_samples>
+          <max_samples>4096</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>1000</max_samples_per_instance>
-          <allocated_samples>1000</allocated_samples>
+          <max_samples_per_instance>4096</max_samples_per_instance>
+          <allocated_samples>4096</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>

@@ -45,15 +45,20 @@ inline ImuSample sample(std::uint64_t k, TimeNs period_ns) {
 // Publishes record(k) at `rate_hz` on a thread, paced on absolute deadlines, until stopped.
 class PacedPublisher {
  public:
-  PacedPublisher(OutputSink& sink, double rate_hz, std::uint64_t max_samples = UINT64_MAX)
+  // `stall_s` > 0: the thread sleeps that long before sample `stall_at` and then catches up on
+  // its deadlines at full speed, as a publisher thread held up by the OS or the transport does.
+  PacedPublisher(OutputSink& sink, double rate_hz, std::uint64_t max_samples = UINT64_MAX,
+                 std::uint64_t stall_at = 0, double stall_s = 0.0)
       : sink_(sink) {
-    thread_ = std::thread([this, rate_hz, max_samples] {
+    thread_ = std::thread([this, rate_hz, max_samples, stall_at, stall_s] {
       const auto period = std::chrono::nanoseconds(static_cast<long long>(1e9 / rate_hz));
       const TimeNs period_ns = period.count();
       auto next = std::chrono::steady_clock::now();
       for (std::uint64_t k = 0; k < max_samples && !stop_; ++k) {
         std::this_thread::sleep_until(next);
         next += period;
+        if (k == stall_at && stall_s > 0.0)
+          std::this_thread::sleep_for(std::chrono::duration<double>(stall_s));
         const auto t0 = std::chrono::steady_clock::now();
         sink_.on_attitude(record(k, period_ns), sample(k, period_ns));
         const double call_s =

@@ -428,7 +428,7 @@ TEST(DdsParticipant, ProfilesSetEveryTopicsQosExplicitly) {
   EXPECT_EQ(att.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
   EXPECT_EQ(att.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
   EXPECT_EQ(att.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
-  EXPECT_EQ(att.history().depth, 1000);
+  EXPECT_EQ(att.history().depth, 4096);
   EXPECT_EQ(att.data_sharing().kind(), fdds::OFF);  // see config/dds/ahrs_qos.xml
   const auto cal = part.writer_qos(kTopicCalibration);
   EXPECT_EQ(cal.durability().kind, fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
@@ -448,7 +448,7 @@ TEST(DdsParticipant, ProfilesSetEveryTopicsQosExplicitly) {
   EXPECT_EQ(part_ds.reader_qos(kTopicAttitude).data_sharing().kind(), fdds::AUTO);
   EXPECT_EQ(part_ds.writer_qos(kTopicCalibration).durability().kind,
             fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
-  EXPECT_EQ(part_ds.writer_qos(kTopicAttitude).history().depth, 1000);
+  EXPECT_EQ(part_ds.writer_qos(kTopicAttitude).history().depth, 4096);
 }
 
 TEST(DdsConfig, BadValuesNameTheKey) {

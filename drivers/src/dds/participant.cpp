@@ -202,6 +202,8 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
   transport.user_transports.clear();
   if (params.shared_memory) {
     auto shm = std::make_shared<SharedMemTransportDescriptor>();
+    shm->segment_size(4u << 20);
+    shm->port_queue_capacity(4096);
     transport.user_transports.push_back(shm);
   }
   auto udp = std::make_shared<UDPv4TransportDescriptor>();
