@@ -46,21 +46,23 @@ TEST(DdsRun, RunAndEchoExchangeAttitudesWithMatchingSeq) {
   expect_stream(json_lines(echo.out()));
 }
 
-// The opt-in transports (dds.shared_memory, dds.data_sharing; off by default, docs/dds.md)
-// carry the same stream between the two processes.
-TEST(DdsRun, RunAndEchoOverSharedMemoryAndDataSharing) {
-  TempDir dir;
-  const int domain = test_domain();
-  const std::string cfg =
-      write_dds_config(dir, "run.yaml", domain, "shared_memory: true\ndata_sharing: true\n");
-  Child run(run_args(cfg, 20), dir.path().string());
-  auto args = echo_args(domain, "ahrs/attitude", 200, 30);
-  args.insert(args.end(), {"--config", cfg});
-  Child echo(args, dir.path().string());
-  ASSERT_EQ(echo.wait(40), 0) << echo.err() << "\n--- ahrs run:\n" << run.err();
-  run.kill(SIGINT);
-  EXPECT_EQ(run.wait(10), 0) << run.err();
-  expect_stream(json_lines(echo.out()));
+// The other transports carry the same stream between the two processes: UDP on 127.0.0.1 alone
+// (dds.shared_memory off) and data-sharing (dds.data_sharing, opt-in; docs/dds.md).
+TEST(DdsRun, RunAndEchoOverUdpOnlyAndOverDataSharing) {
+  for (const std::string extra : {"shared_memory: false\n", "data_sharing: true\n"}) {
+    SCOPED_TRACE(extra);
+    TempDir dir;
+    const int domain = test_domain(extra.size());
+    const std::string cfg = write_dds_config(dir, "run.yaml", domain, extra);
+    Child run(run_args(cfg, 20), dir.path().string());
+    auto args = echo_args(domain, "ahrs/attitude", 200, 30);
+    args.insert(args.end(), {"--config", cfg});
+    Child echo(args, dir.path().string());
+    ASSERT_EQ(echo.wait(40), 0) << echo.err() << "\n--- ahrs run:\n" << run.err();
+    run.kill(SIGINT);
+    EXPECT_EQ(run.wait(10), 0) << run.err();
+    expect_stream(json_lines(echo.out()));
+  }
 }
 
 TEST(DdsRun, LateEchoGetsTheCalibrationOfTheRun) {

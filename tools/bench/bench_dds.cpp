@@ -129,9 +129,9 @@ dds::DdsParams params(Transport t, int domain) {
   p.domain_id = domain;
   p.shared_memory = t != Transport::kUdp;
   p.data_sharing = t == Transport::kDataSharing;
-  // Fast DDS numbers the participants of one process upwards and never reuses an id, and the
-  // localhost scope probes ids 0..localhost_participants-1: with --benchmark_repetitions this
-  // process creates up to 4 per repetition, so probe the whole range.
+  // Over UDP alone Fast DDS numbers the participants of one process upwards and never reuses an
+  // id, and the localhost scope probes ids 0..localhost_participants-1: with
+  // --benchmark_repetitions this process creates 4 per repetition, so probe the whole range.
   p.localhost_participants = 120;
   return p;
 }
