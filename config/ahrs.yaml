@@ -600,7 +600,7 @@ dds:
   # header.frame_id of rt/imu/data and rt/imu/mag (the IMU body frame)
   frame_id: "imu_link"
 
-  # localhost scope: participant ids probed on 127.0.0.1 for discovery; raising it lets more local processes meet at the cost of more discovery datagrams [range 1.0 .. 120.0]
+  # localhost scope: participant ids probed on 127.0.0.1 for discovery; raising it lets more local processes meet at the cost of more discovery datagrams (any scope, with shared_memory: the range a participant's id is chosen from) [range 1.0 .. 120.0]
   localhost_participants: 32
 
   # network scope: IPv4 addresses of the interfaces to use (empty: all)

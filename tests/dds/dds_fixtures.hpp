@@ -45,19 +45,16 @@ inline ImuSample sample(std::uint64_t k, TimeNs period_ns) {
 // Publishes record(k) at `rate_hz` on a thread, paced on absolute deadlines, until stopped.
 class PacedPublisher {
  public:
-  // `stall_s` > 0: the thread sleeps that long before sample `stall_at` and then catches up on
-  // its deadlines at full speed, as a publisher thread held up by the OS or the transport does.
-  PacedPublisher(OutputSink& sink, double rate_hz, std::uint64_t max_samples = UINT64_MAX,
-                 std::uint64_t stall_at = 0, double stall_s = 0.0)
+  PacedPublisher(OutputSink& sink, double rate_hz, std::uint64_t max_samples = UINT64_MAX)
       : sink_(sink) {
-    thread_ = std::thread([this, rate_hz, max_samples, stall_at, stall_s] {
+    thread_ = std::thread([this, rate_hz, max_samples] {
       const auto period = std::chrono::nanoseconds(static_cast<long long>(1e9 / rate_hz));
       const TimeNs period_ns = period.count();
       auto next = std::chrono::steady_clock::now();
       for (std::uint64_t k = 0; k < max_samples && !stop_; ++k) {
         std::this_thread::sleep_until(next);
         next += period;
-        if (k == stall_at && stall_s > 0.0)
+        if (const double stall_s = stall_s_.exchange(0.0); stall_s > 0.0)
           std::this_thread::sleep_for(std::chrono::duration<double>(stall_s));
         const auto t0 = std::chrono::steady_clock::now();
         sink_.on_attitude(record(k, period_ns), sample(k, period_ns));
@@ -77,12 +74,16 @@ class PacedPublisher {
   void join() {
     if (thread_.joinable()) thread_.join();
   }
+  // The thread sleeps `seconds` before its next sample, then catches up on its deadlines at full
+  // speed, as a publisher thread held up by the OS or the transport does.
+  void stall_once(double seconds) { stall_s_ = seconds; }
   std::uint64_t published() const { return published_; }
   double max_call_s() const { return max_call_s_; }
 
  private:
   OutputSink& sink_;
   std::atomic<bool> stop_{false};
+  std::atomic<double> stall_s_{0.0};
   std::atomic<std::uint64_t> published_{0};
   std::atomic<double> max_call_s_{0};
   std::thread thread_;

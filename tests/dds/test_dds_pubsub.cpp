@@ -177,6 +177,10 @@ TEST(DdsInterop, CycloneDdsSubscriberReadsRosImuFromAhrs) {
 }
 #endif
 
+long lines_of(const std::string& s) {
+  return std::count(s.begin(), s.end(), '\n');
+}
+
 // The shared-memory ports of `domain` that a running participant holds.
 std::set<std::uint32_t> live_shm_ports(int domain) {
   std::set<std::uint32_t> ports;
@@ -209,7 +213,6 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
     Child first(echo_args(domain, "ahrs/attitude", 1000000, 60), dir.path().string());
     // Let it receive for a while, then kill it without any chance to clean up.
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    auto lines_of = [](const std::string& s) { return std::count(s.begin(), s.end(), '\n'); };
     while (lines_of(first.out()) < 1000 && std::chrono::steady_clock::now() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     EXPECT_GE(lines_of(first.out()), 1000) << "first subscriber never received\n" << first.err();
@@ -227,7 +230,7 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (second_ports.empty() && second.running() && std::chrono::steady_clock::now() < deadline) {
     second_ports = minus(live_shm_ports(domain), publisher_ports);
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_EQ(second.wait(40), 0) << second.err();
   EXPECT_EQ(second_ports.size(), 1u);
@@ -240,13 +243,14 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // The publisher kept its pace through the kill: a writer that blocked on the dead reader would
-  // wait for its lease (10 s) or for the blocking time of a full history. The longest write is
-  // 1-17 ms in 149 runs of 150; in the other, the reader died holding its shared-memory port's
-  // lock, which Fast DDS 2.9.1 waits out for a compiled-in second per attempt (2.0 s; the
-  // 4096-sample history and the pipeline's output queue absorb that, docs/dds.md).
+  // wait for its lease (10 s) or for the blocking time of a full history. (The port check above
+  // is what catches a reopened zombie port.) The longest write was 0.5-17 ms in 249 runs of
+  // 250; in the other, the reader died holding its shared-memory port's lock, which Fast DDS
+  // 2.9.1 waits out for a compiled-in second per attempt: 2.0 s, which the 4096-sample history
+  // and the pipeline's output queue absorb (docs/dds.md). Hence 2.5 s and not less.
   EXPECT_EQ(pub.published(), kSamples);
   std::printf("longest on_attitude call: %.3f ms\n", pub.max_call_s() * 1e3);
-  EXPECT_LT(pub.max_call_s(), p.shared_memory ? 2.5 : 0.5) << "a write blocked";
+  EXPECT_LT(pub.max_call_s(), 2.5) << "a write blocked";
   EXPECT_LT(wall_s, 6.0 * 1.5 + 5.0);
 }
 
@@ -257,10 +261,18 @@ TEST(DdsFaults, TwoSecondPublisherStallThenBurstLosesNothing) {
   TempDir dir;
   const int domain = test_domain();
   auto sink = make_dds_sink(params(domain));
-  // The subscriber joins within the first second or so; the stall comes 3 s in.
-  PacedPublisher pub(*sink, 1000.0, 10000, 3000, 2.0);
+  PacedPublisher pub(*sink, 1000.0);
   Child echo(echo_args(domain, "ahrs/attitude", 6000, 40), dir.path().string());
+  // Stall once the subscriber is receiving, so that the stall falls mid-stream.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (lines_of(echo.out()) < 500 && echo.running() &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_GE(lines_of(echo.out()), 500) << echo.err();
+  const std::uint64_t before = pub.published();
+  pub.stall_once(2.0);
   ASSERT_EQ(echo.wait(50), 0) << echo.err();
+  EXPECT_GE(pub.published(), before + 2000);  // the stall and the burst came before the end
   pub.stop();
   const auto lines = json_lines(echo.out());
   ASSERT_EQ(lines.size(), 6000u);

@@ -311,7 +311,8 @@ TEST(DdsParticipant, SharedMemoryTakesTheLowestIdWhosePortNoOneLeftLocked) {
   ASSERT_TRUE(p.shared_memory);
   // Earlier test runs on this domain may have left ports; nothing may be running on it.
   for (int id = 0; id < 8; ++id) {
-    ASSERT_NE(shm_port_state(port(id)), ShmPortState::kLive) << id;
+    if (shm_port_state(port(id)) == ShmPortState::kLive)
+      GTEST_SKIP() << "another process uses domain " << domain;
     FakeShmPorts::remove(port(id));
     ASSERT_EQ(shm_port_state(port(id)), ShmPortState::kFree) << id;
   }
@@ -366,14 +367,18 @@ TEST(DdsParticipant, SharedMemoryWithEveryIdTakenLetsFastDdsChoose) {
   p.domain_id = domain;
   p.localhost_participants = 2;
   for (int id = 0; id < 2; ++id) {
-    ASSERT_NE(shm_port_state(shm_user_port(domain, id)), ShmPortState::kLive) << id;
+    if (shm_port_state(shm_user_port(domain, id)) == ShmPortState::kLive)
+      GTEST_SKIP() << "another process uses domain " << domain;
     FakeShmPorts::remove(shm_user_port(domain, id));
   }
   FakeShmPorts fake;
   fake.zombie(shm_user_port(domain, 0));
   fake.live(shm_user_port(domain, 1));
   std::ostringstream log;
-  const auto previous = spdlog::default_logger();
+  struct RestoreLogger {
+    std::shared_ptr<spdlog::logger> previous = spdlog::default_logger();
+    ~RestoreLogger() { spdlog::set_default_logger(previous); }
+  } restore;
   spdlog::set_default_logger(std::make_shared<spdlog::logger>(
       "capture", std::make_shared<spdlog::sinks::ostream_sink_mt>(log)));
   {
@@ -381,7 +386,6 @@ TEST(DdsParticipant, SharedMemoryWithEveryIdTakenLetsFastDdsChoose) {
     EXPECT_EQ(a.shm_participant_id(), -1);
     EXPECT_NE(a.get(), nullptr);
   }
-  spdlog::set_default_logger(previous);
   EXPECT_NE(log.str().find("every participant id 0..1 on domain " + std::to_string(domain) +
                            " has a shared-memory port in use or left by a killed process (1 of "
                            "them)"),

@@ -1,13 +1,16 @@
 // Participant set-up: profiles, then transports for the discovery scope, then security.
 #include "ahrs/drivers/dds/participant.hpp"
 
-#include <fcntl.h>
-#include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <set>
 
@@ -92,6 +95,7 @@ void add_security(const SecurityParams& s, fdds::DomainParticipantQos& qos) {
 // restarted subscriber lands on its predecessor's port every time. Instead, a participant with
 // shared memory takes the lowest id whose port has no lock file (neither a live participant's
 // nor a zombie's), never used ports first; ids of this process's participants are skipped too.
+// A participant id fixed in the profiles file is kept.
 std::mutex shm_ids_mutex;
 std::set<int> shm_ids_in_use;
 
@@ -118,7 +122,7 @@ int reserve_shm_participant_id(const fdds::DomainParticipantQos& qos, const DdsP
       "DDS: every participant id 0..{} on domain {} has a shared-memory port in use or left by a "
       "killed process ({} of them); Fast DDS picks the id, and a subscriber may miss data from "
       "writers that knew the dead one (raise dds.localhost_participants, or delete "
-      "/dev/shm/fastrtps_port* when no DDS process runs)",
+      "/dev/shm/fastrtps_* when no DDS process runs)",
       params.localhost_participants - 1, params.domain_id,
       std::count(states.begin(), states.end(), ShmPortState::kZombie));
   return -1;
@@ -144,13 +148,24 @@ int choose_shm_participant_id(const std::vector<ShmPortState>& states, const std
 
 ShmPortState shm_port_state(std::uint32_t port) {
   const std::string segment = "/dev/shm/fastrtps_port" + std::to_string(port);
-  const int fd = ::open((segment + "_el").c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0)
+  struct stat lock_file {};
+  if (::stat((segment + "_el").c_str(), &lock_file) != 0) {
+    if (errno != ENOENT) return ShmPortState::kLive;  // unreadable: assume someone uses it
     return ::access(segment.c_str(), F_OK) == 0 ? ShmPortState::kLeftover : ShmPortState::kFree;
-  // Holding the lock for this instant only sends a concurrent opener on to its next port.
-  const bool unlocked = ::flock(fd, LOCK_EX | LOCK_NB) == 0;
-  ::close(fd);  // releases our lock, if we got it
-  return unlocked ? ShmPortState::kZombie : ShmPortState::kLive;
+  }
+  // Held or not, read from /proc/locks without taking the lock ourselves (taking it, even for an
+  // instant, could make a participant that is opening the port fail and leave a zombie).
+  // Lines read "1: FLOCK  ADVISORY  WRITE 4242 00:1a:1234 0 EOF" (major:minor in hex, inode).
+  std::ifstream locks("/proc/locks");
+  if (!locks) return ShmPortState::kLive;
+  char dev_ino[64];
+  std::snprintf(dev_ino, sizeof dev_ino, "%02x:%02x:%lu", major(lock_file.st_dev),
+                minor(lock_file.st_dev), static_cast<unsigned long>(lock_file.st_ino));
+  const std::string wanted = std::string(" ") + dev_ino + " ";
+  for (std::string line; std::getline(locks, line);)
+    if (line.find("FLOCK") != std::string::npos && line.find(wanted) != std::string::npos)
+      return ShmPortState::kLive;
+  return ShmPortState::kZombie;
 }
 
 std::uint32_t shm_user_port(int domain, int participant_id) {
@@ -271,19 +286,34 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
 
 Participant::Participant(const DdsParams& params, const std::string& name) : params_(params) {
   fdds::DomainParticipantQos qos = participant_qos(params, name);
-  if (params.shared_memory) {
+  // With shared memory, choose the id (unless the profiles file fixes one).
+  if (params.shared_memory && qos.wire_protocol().participant_id < 0) {
     shm_participant_id_ = reserve_shm_participant_id(qos, params);
     qos.wire_protocol().participant_id = shm_participant_id_;
   }
-  participant_ = factory().create_participant(params.domain_id, qos);
-  if (participant_ == nullptr) release_shm_participant_id(shm_participant_id_);
-  if (participant_ == nullptr)
+  try {
+    participant_ = factory().create_participant(params.domain_id, qos);
+    if (participant_ == nullptr && shm_participant_id_ >= 0) {
+      // The id may belong to a participant of this process whose id Fast DDS chose (one without
+      // shared memory): let Fast DDS choose this one too.
+      release_shm_participant_id(shm_participant_id_);
+      shm_participant_id_ = -1;
+      qos.wire_protocol().participant_id = -1;
+      participant_ = factory().create_participant(params.domain_id, qos);
+    }
+  } catch (...) {
+    release_shm_participant_id(shm_participant_id_);
+    throw;
+  }
+  if (participant_ == nullptr) {
+    release_shm_participant_id(shm_participant_id_);
     throw Error(params.security.enabled
                     ? "DDS: cannot create the participant: DDS-Security rejected the "
                       "configuration (check dds.security certificate, key, CA and signed "
                       "governance/permissions)"
                     : "DDS: cannot create the participant on domain " +
                           std::to_string(params.domain_id));
+  }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {

@@ -68,7 +68,8 @@ struct DdsParams {
     v("frame_id", frame_id, "header.frame_id of rt/imu/data and rt/imu/mag (the IMU body frame)");
     v("localhost_participants", localhost_participants,
       "localhost scope: participant ids probed on 127.0.0.1 for discovery; raising it lets "
-      "more local processes meet at the cost of more discovery datagrams",
+      "more local processes meet at the cost of more discovery datagrams (any scope, with "
+      "shared_memory: the range a participant's id is chosen from)",
       config::Range{1, 120});
     v("network_interfaces", network_interfaces,
       "network scope: IPv4 addresses of the interfaces to use (empty: all)");
