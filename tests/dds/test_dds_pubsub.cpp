@@ -177,8 +177,16 @@ TEST(DdsInterop, CycloneDdsSubscriberReadsRosImuFromAhrs) {
 }
 #endif
 
-long lines_of(const std::string& s) {
-  return std::count(s.begin(), s.end(), '\n');
+// The lines `child` has printed once it has printed `n` (or exited, or after 20 s).
+long wait_for_lines(Child& child, long n) {
+  auto lines = [&] {
+    const std::string out = child.out();
+    return std::count(out.begin(), out.end(), '\n');
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (lines() < n && child.running() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  return lines();
 }
 
 // The shared-memory ports of `domain` that a running participant holds.
@@ -212,10 +220,8 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   {
     Child first(echo_args(domain, "ahrs/attitude", 1000000, 60), dir.path().string());
     // Let it receive for a while, then kill it without any chance to clean up.
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (lines_of(first.out()) < 1000 && std::chrono::steady_clock::now() < deadline)
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    EXPECT_GE(lines_of(first.out()), 1000) << "first subscriber never received\n" << first.err();
+    EXPECT_GE(wait_for_lines(first, 1000), 1000) << "first subscriber never received\n"
+                                                 << first.err();
     first_ports = minus(live_shm_ports(domain), publisher_ports);
     first.kill(SIGKILL);
     first.wait(5);
@@ -264,11 +270,7 @@ TEST(DdsFaults, TwoSecondPublisherStallThenBurstLosesNothing) {
   PacedPublisher pub(*sink, 1000.0);
   Child echo(echo_args(domain, "ahrs/attitude", 6000, 40), dir.path().string());
   // Stall once the subscriber is receiving, so that the stall falls mid-stream.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (lines_of(echo.out()) < 500 && echo.running() &&
-         std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_GE(lines_of(echo.out()), 500) << echo.err();
+  ASSERT_GE(wait_for_lines(echo, 500), 500) << echo.err();
   const std::uint64_t before = pub.published();
   pub.stall_once(2.0);
   ASSERT_EQ(echo.wait(50), 0) << echo.err();

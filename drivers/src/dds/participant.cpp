@@ -288,38 +288,29 @@ Participant::Participant(const DdsParams& params, const std::string& name) : par
   fdds::DomainParticipantQos qos = participant_qos(params, name);
   // With shared memory, choose the id (unless the profiles file fixes one).
   if (params.shared_memory && qos.wire_protocol().participant_id < 0) {
-    shm_participant_id_ = reserve_shm_participant_id(qos, params);
-    qos.wire_protocol().participant_id = shm_participant_id_;
+    shm_id_.reset(reserve_shm_participant_id(qos, params));
+    qos.wire_protocol().participant_id = shm_id_.get();
   }
-  try {
+  participant_ = factory().create_participant(params.domain_id, qos);
+  if (participant_ == nullptr && shm_id_.get() >= 0) {
+    // The id may belong to a participant of this process whose id Fast DDS chose (one without
+    // shared memory): let Fast DDS choose this one too.
+    shm_id_.reset();
+    qos.wire_protocol().participant_id = -1;
     participant_ = factory().create_participant(params.domain_id, qos);
-    if (participant_ == nullptr && shm_participant_id_ >= 0) {
-      // The id may belong to a participant of this process whose id Fast DDS chose (one without
-      // shared memory): let Fast DDS choose this one too.
-      release_shm_participant_id(shm_participant_id_);
-      shm_participant_id_ = -1;
-      qos.wire_protocol().participant_id = -1;
-      participant_ = factory().create_participant(params.domain_id, qos);
-    }
-  } catch (...) {
-    release_shm_participant_id(shm_participant_id_);
-    throw;
   }
-  if (participant_ == nullptr) {
-    release_shm_participant_id(shm_participant_id_);
+  if (participant_ == nullptr)
     throw Error(params.security.enabled
                     ? "DDS: cannot create the participant: DDS-Security rejected the "
                       "configuration (check dds.security certificate, key, CA and signed "
                       "governance/permissions)"
                     : "DDS: cannot create the participant on domain " +
                           std::to_string(params.domain_id));
-  }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
     participant_->delete_contained_entities();
     factory().delete_participant(participant_);
-    release_shm_participant_id(shm_participant_id_);
     throw Error("DDS: cannot create the publisher/subscriber");
   }
 }
@@ -331,7 +322,11 @@ Participant::~Participant() {
     spdlog::warn("DDS: could not delete every entity of the participant");
   if (factory().delete_participant(participant_) != ReturnCode_t::RETCODE_OK)
     spdlog::warn("DDS: could not delete the participant");
-  release_shm_participant_id(shm_participant_id_);
+}
+
+void Participant::ShmId::reset(int id) {
+  release_shm_participant_id(id_);
+  id_ = id;
 }
 
 fdds::Topic* Participant::topic(std::string_view topic_name, fdds::TypeSupport type) {

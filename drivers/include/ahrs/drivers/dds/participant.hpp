@@ -72,7 +72,7 @@ class Participant {
 
   fdds::DomainParticipant* get() const { return participant_; }
   // The participant id chosen for shared memory (-1: none, Fast DDS chose it).
-  int shm_participant_id() const { return shm_participant_id_; }
+  int shm_participant_id() const { return shm_id_.get(); }
   const DdsParams& params() const { return params_; }
 
  private:
@@ -82,7 +82,21 @@ class Participant {
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
-  int shm_participant_id_ = -1;  // the id chosen for shared memory (-1: Fast DDS's choice)
+  // The id chosen for shared memory (-1: Fast DDS's choice), given back to this process's pool
+  // when the participant is deleted or its constructor throws.
+  class ShmId {
+   public:
+    ShmId() = default;
+    ShmId(const ShmId&) = delete;
+    ShmId& operator=(const ShmId&) = delete;
+    ~ShmId() { reset(); }
+    void reset(int id = -1);  // gives back the id held, then holds `id`
+    int get() const { return id_; }
+
+   private:
+    int id_ = -1;
+  };
+  ShmId shm_id_;
   std::map<std::string, fdds::Topic*, std::less<>> topics_;
 };
 
