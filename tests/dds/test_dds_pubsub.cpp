@@ -7,12 +7,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <set>
 #include <thread>
 
 #include "ahrs/core/config.hpp"
 #include "ahrs/drivers/dds/dds.hpp"
 #include "ahrs/drivers/dds/participant.hpp"
+#include "ahrs/drivers/dds/shm_transport.hpp"
 #include "dds_fixtures.hpp"
 #include "dds_test_util.hpp"
 
@@ -189,12 +191,13 @@ long wait_for_lines(Child& child, long n) {
   return lines();
 }
 
-// The shared-memory ports of `domain` that a running participant holds.
-std::set<std::uint32_t> live_shm_ports(int domain) {
+// The shared-memory ports (ahrs_shm_port<N>, N = 1, 2, ...) that a running reader holds, i.e.
+// that a writer can open, among the first 64.
+std::set<std::uint32_t> live_shm_ports() {
   std::set<std::uint32_t> ports;
-  for (int id = 0; id < 120; ++id) {
-    const std::uint32_t port = shm_user_port(domain, id);
-    if (shm_port_state(port) == ShmPortState::kLive) ports.insert(port);
+  for (std::uint32_t port = 1; port <= 64; ++port) {
+    std::string why;
+    if (shm::PortWriter::open("/dev/shm", port, &why)) ports.insert(port);
   }
   return ports;
 }
@@ -208,10 +211,9 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   TempDir dir;
   const int domain = test_domain();
   const DdsParams p = params(domain);
-  ASSERT_TRUE(p.shared_memory);  // the default: the case Fast DDS 2.9.1 gets wrong
+  ASSERT_TRUE(p.shared_memory);  // the default
   auto sink = make_dds_sink(p);
-  const auto publisher_ports = live_shm_ports(domain);
-  EXPECT_EQ(publisher_ports.size(), 1u);
+  const auto other_ports = live_shm_ports();  // the publisher reads nothing: other processes'
   constexpr double kRateHz = 1000.0;
   constexpr std::uint64_t kSamples = 6000;  // 6 s
   const auto t0 = std::chrono::steady_clock::now();
@@ -222,47 +224,41 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
     // Let it receive for a while, then kill it without any chance to clean up.
     EXPECT_GE(wait_for_lines(first, 1000), 1000) << "first subscriber never received\n"
                                                  << first.err();
-    first_ports = minus(live_shm_ports(domain), publisher_ports);
+    first_ports = minus(live_shm_ports(), other_ports);
     first.kill(SIGKILL);
     first.wait(5);
   }
-  ASSERT_EQ(first_ports.size(), 1u);
-  const std::uint32_t killed_port = *first_ports.begin();
-  EXPECT_NE(shm_port_state(killed_port), ShmPortState::kLive);
-  Child second(echo_args(domain, "ahrs/attitude", 1000, 30), dir.path().string());
-  // The restarted subscriber takes another port than the one its predecessor left (Fast DDS
-  // alone would reopen that one, under a writer that still maps the old segment).
-  std::set<std::uint32_t> second_ports;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (second_ports.empty() && second.running() && std::chrono::steady_clock::now() < deadline) {
-    second_ports = minus(live_shm_ports(domain), publisher_ports);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // Its port file is left behind, with nobody reading it (unless another test's reader started
+  // at the same moment, the one new port is the echo's).
+  EXPECT_GE(first_ports.size(), 1u);
+  for (std::uint32_t port : first_ports) {
+    EXPECT_TRUE(std::filesystem::exists(shm::port_path("/dev/shm", port))) << port;
+    EXPECT_FALSE(live_shm_ports().contains(port)) << port;
   }
+  const std::uint64_t sent_before = shm::stats().sent.load();
+  Child second(echo_args(domain, "ahrs/attitude", 1000, 30), dir.path().string());
   ASSERT_EQ(second.wait(40), 0) << second.err();
-  EXPECT_EQ(second_ports.size(), 1u);
-  EXPECT_FALSE(second_ports.contains(killed_port))
-      << "the restarted subscriber reopened the killed one's port " << killed_port;
   const auto lines = json_lines(second.out());
   ASSERT_EQ(lines.size(), 1000u);
   expect_consecutive_attitudes(lines, 1'000'000);
+  // The restarted subscriber was served over shared memory (Fast DDS numbers a new process's
+  // participants from 0, so it usually reopens the killed one's port, in place).
+  EXPECT_GE(shm::stats().sent.load() - sent_before, 1000u);
   pub.join();
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  // The publisher kept its pace through the kill: a writer that blocked on the dead reader would
-  // wait for its lease (10 s) or for the blocking time of a full history. (The port check above
-  // is what catches a reopened zombie port.) The longest write was 0.5-17 ms in 249 runs of
-  // 250; in the other, the reader died holding its shared-memory port's lock, which Fast DDS
-  // 2.9.1 waits out for a compiled-in second per attempt: 2.0 s, which the 4096-sample history
-  // and the pipeline's output queue absorb (docs/dds.md). Hence 2.5 s and not less.
+  // The publisher kept its pace through the kill: nothing in the shared-memory transport waits
+  // for a reader (with Fast DDS 2.9.1's, a reader killed holding its port lock held write() for
+  // 2 s about once in 150 kills; docs/dds.md).
   EXPECT_EQ(pub.published(), kSamples);
   std::printf("longest on_attitude call: %.3f ms\n", pub.max_call_s() * 1e3);
-  EXPECT_LT(pub.max_call_s(), 2.5) << "a write blocked";
+  EXPECT_LT(pub.max_call_s(), 0.25) << "a write blocked";
   EXPECT_LT(wall_s, 6.0 * 1.5 + 5.0);
 }
 
-// A publisher thread held up for 2 s (what a subscriber killed while it holds its shared-memory
-// port lock costs with Fast DDS 2.9.1, docs/dds.md) then writes the 2000 samples it owes at full
-// speed: a healthy reliable subscriber still gets every one.
+// A publisher thread held up for 2 s (by a slow disk, a debugger, an overloaded machine; or
+// what Fast DDS 2.9.1's own shared memory cost when a reader died holding its port lock) writes the
+// 2000 samples it owes at full speed: a healthy reliable subscriber still gets every one.
 TEST(DdsFaults, TwoSecondPublisherStallThenBurstLosesNothing) {
   TempDir dir;
   const int domain = test_domain();

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fcntl.h>
 #include <spdlog/sinks/ostream_sink.h>
@@ -19,6 +18,7 @@
 #include "ahrs/core/error.hpp"
 #include "ahrs/drivers/dds/dds.hpp"
 #include "ahrs/drivers/dds/participant.hpp"
+#include "ahrs/drivers/dds/shm_transport.hpp"
 #include "dds_test_util.hpp"
 
 namespace ahrs::drivers::dds {
@@ -256,143 +256,6 @@ TEST(DdsRosMapping, NedOutputConvertsTheAttitudeTopicOnly) {
   EXPECT_NEAR(imu.orientation_xyzw[3], std::sqrt(0.5), 1e-12);
 }
 
-// Files standing for Fast DDS shared-memory ports in /dev/shm, removed again at the end.
-class FakeShmPorts {
- public:
-  ~FakeShmPorts() {
-    for (int fd : fds_) ::close(fd);
-    for (const auto& f : files_) std::filesystem::remove(f);
-  }
-  static std::string path(std::uint32_t port) {
-    return "/dev/shm/fastrtps_port" + std::to_string(port);
-  }
-  static void remove(std::uint32_t port) {
-    std::filesystem::remove(path(port));
-    std::filesystem::remove(path(port) + "_el");
-  }
-  void segment(std::uint32_t port) { touch(path(port)); }
-  // A lock file nobody holds: what a reader killed with SIGKILL leaves.
-  void zombie(std::uint32_t port) {
-    segment(port);
-    touch(path(port) + "_el");
-  }
-  // A lock file held (here, by this test): a running participant's port.
-  void live(std::uint32_t port) {
-    const int fd = touch(path(port) + "_el", true);
-    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
-  }
-
- private:
-  int touch(const std::string& file, bool keep_open = false) {
-    const int fd = ::open(file.c_str(), O_CREAT | O_RDONLY | O_CLOEXEC, 0666);
-    EXPECT_GE(fd, 0) << file;
-    files_.push_back(file);
-    if (keep_open) {
-      fds_.push_back(fd);
-    } else {
-      ::close(fd);
-    }
-    return fd;
-  }
-  std::vector<std::string> files_;
-  std::vector<int> fds_;
-};
-
-// A participant with shared memory never opens a port a killed process left behind (Fast DDS
-// 2.9.1 would rebuild it under writers that still map the old one; docs/dds.md) nor one in use.
-TEST(DdsParticipant, SharedMemoryTakesTheLowestIdWhosePortNoOneLeftLocked) {
-  const int domain = test::dds::test_domain(3);
-  auto port = [&](int id) { return shm_user_port(domain, id); };
-  EXPECT_EQ(port(0), 7400u + 250u * static_cast<std::uint32_t>(domain) + 11u);
-  EXPECT_EQ(port(3) - port(2), 2u);
-  DdsParams p;
-  p.domain_id = domain;
-  p.localhost_participants = 8;
-  ASSERT_TRUE(p.shared_memory);
-  // Earlier test runs on this domain may have left ports; nothing may be running on it.
-  for (int id = 0; id < 8; ++id) {
-    if (shm_port_state(port(id)) == ShmPortState::kLive)
-      GTEST_SKIP() << "another process uses domain " << domain;
-    FakeShmPorts::remove(port(id));
-    ASSERT_EQ(shm_port_state(port(id)), ShmPortState::kFree) << id;
-  }
-  {
-    FakeShmPorts fake;
-    fake.zombie(port(0));
-    fake.live(port(1));
-    fake.segment(port(2));
-    EXPECT_EQ(shm_port_state(port(0)), ShmPortState::kZombie);
-    EXPECT_EQ(shm_port_state(port(1)), ShmPortState::kLive);
-    EXPECT_EQ(shm_port_state(port(2)), ShmPortState::kLeftover);
-    EXPECT_EQ(shm_port_state(port(0)), ShmPortState::kZombie);  // testing did not lock it
-
-    Participant a(p, "a");  // 0 zombie, 1 live, 2 left over, 3 never used
-    EXPECT_EQ(a.shm_participant_id(), 3);
-    EXPECT_EQ(a.get()->get_qos().wire_protocol().participant_id, 3);
-    EXPECT_EQ(shm_port_state(port(3)), ShmPortState::kLive);  // Fast DDS opened the port for 3
-    {
-      Participant b(p, "b");
-      EXPECT_EQ(b.shm_participant_id(), 4);  // a never-used port before the left-over one
-      // (Fast DDS would wait forever on the fake segment: nothing may open it.)
-      FakeShmPorts::remove(port(2));
-    }
-    // Ids of deleted participants are free again; the zombie is still never taken.
-    Participant d(p, "d");
-    EXPECT_EQ(d.shm_participant_id(), 2);
-    Participant e(p, "e");
-    EXPECT_EQ(e.shm_participant_id(), 4);
-  }
-  // Without shared memory Fast DDS chooses.
-  DdsParams udp = p;
-  udp.shared_memory = false;
-  Participant f(udp, "f");
-  EXPECT_EQ(f.shm_participant_id(), -1);
-  for (int id = 0; id < 8; ++id) FakeShmPorts::remove(port(id));
-}
-
-TEST(DdsParticipant, SharedMemoryIdOrderIsNeverUsedThenLeftOverThenNone) {
-  using S = ShmPortState;
-  EXPECT_EQ(choose_shm_participant_id({S::kZombie, S::kLeftover, S::kLive, S::kFree}, {}), 3);
-  EXPECT_EQ(choose_shm_participant_id({S::kZombie, S::kLeftover, S::kLive, S::kLeftover}, {}), 1);
-  EXPECT_EQ(choose_shm_participant_id({S::kFree, S::kLeftover, S::kFree}, {0}), 2);
-  EXPECT_EQ(choose_shm_participant_id({S::kFree, S::kLeftover, S::kLeftover}, {0, 1}), 2);
-  EXPECT_EQ(choose_shm_participant_id({S::kZombie, S::kLive, S::kFree}, {2}), -1);
-  EXPECT_EQ(choose_shm_participant_id({}, {}), -1);
-}
-
-// Every id taken: a warning, and Fast DDS chooses (the participant still works).
-TEST(DdsParticipant, SharedMemoryWithEveryIdTakenLetsFastDdsChoose) {
-  const int domain = test::dds::test_domain(4);
-  DdsParams p;
-  p.domain_id = domain;
-  p.localhost_participants = 2;
-  for (int id = 0; id < 2; ++id) {
-    if (shm_port_state(shm_user_port(domain, id)) == ShmPortState::kLive)
-      GTEST_SKIP() << "another process uses domain " << domain;
-    FakeShmPorts::remove(shm_user_port(domain, id));
-  }
-  FakeShmPorts fake;
-  fake.zombie(shm_user_port(domain, 0));
-  fake.live(shm_user_port(domain, 1));
-  std::ostringstream log;
-  struct RestoreLogger {
-    std::shared_ptr<spdlog::logger> previous = spdlog::default_logger();
-    ~RestoreLogger() { spdlog::set_default_logger(previous); }
-  } restore;
-  spdlog::set_default_logger(std::make_shared<spdlog::logger>(
-      "capture", std::make_shared<spdlog::sinks::ostream_sink_mt>(log)));
-  {
-    Participant a(p, "a");
-    EXPECT_EQ(a.shm_participant_id(), -1);
-    EXPECT_NE(a.get(), nullptr);
-  }
-  EXPECT_NE(log.str().find("every participant id 0..1 on domain " + std::to_string(domain) +
-                           " has a shared-memory port in use or left by a killed process (1 of "
-                           "them)"),
-            std::string::npos)
-      << log.str();
-}
-
 TEST(DdsParticipant, LocalhostScopeIsLoopbackUnicastOnly) {
   DdsParams p;
   p.domain_id = 7;
@@ -400,8 +263,8 @@ TEST(DdsParticipant, LocalhostScopeIsLoopbackUnicastOnly) {
   const auto qos = participant_qos(p, "t");
   EXPECT_FALSE(qos.transport().use_builtin_transports);
   ASSERT_EQ(qos.transport().user_transports.size(), 2u);  // shared memory + UDPv4 by default
-  EXPECT_TRUE(std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(
-      qos.transport().user_transports[0]));
+  EXPECT_TRUE(
+      std::dynamic_pointer_cast<ShmTransportDescriptor>(qos.transport().user_transports[0]));
   auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(
       qos.transport().user_transports[1]);
   ASSERT_TRUE(udp);

@@ -1,13 +1,7 @@
 // Participant set-up: profiles, then transports for the discovery scope, then security.
 #include "ahrs/drivers/dds/participant.hpp"
 
-#include <sys/stat.h>
-#include <sys/sysmacros.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -16,7 +10,6 @@
 
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <spdlog/spdlog.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -24,12 +17,12 @@
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
 
 #include "ahrs/core/error.hpp"
+#include "ahrs/drivers/dds/shm_transport.hpp"
 #include "ahrs_dds_default_qos.hpp"
 
 namespace ahrs::drivers::dds {
 namespace {
 
-using eprosima::fastdds::rtps::SharedMemTransportDescriptor;
 using eprosima::fastdds::rtps::UDPv4TransportDescriptor;
 using eprosima::fastrtps::rtps::IPLocator;
 using eprosima::fastrtps::rtps::Locator_t;
@@ -83,95 +76,7 @@ void add_security(const SecurityParams& s, fdds::DomainParticipantQos& qos) {
   p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
 }
 
-// Shared-memory port hygiene (docs/dds.md, "Shared memory after a crash"). Fast DDS 2.9.1 gives
-// each participant a shared-memory port for its user traffic, numbered like the UDP user-unicast
-// port of its participant id, and marks it with a flock()ed file /dev/shm/fastrtps_port<N>_el.
-// A process killed with SIGKILL leaves that file unlocked (a "zombie" port). The next participant
-// to open port N deletes the zombie's segment and creates a new one, while every live writer that
-// talked to the dead process keeps the old segment mapped under the same number: its data for the
-// new participant goes where nobody reads until its watchdog gives up on the port, which costs
-// lost samples and a writer blocked for a second, or, when the writer had already rebuilt the
-// port, nothing arrives at all. Fast DDS numbers a new process's participants from 0, so a
-// restarted subscriber lands on its predecessor's port every time. Instead, a participant with
-// shared memory takes the lowest id whose port has no lock file (neither a live participant's
-// nor a zombie's), never used ports first; ids of this process's participants are skipped too.
-// A participant id fixed in the profiles file is kept.
-std::mutex shm_ids_mutex;
-std::set<int> shm_ids_in_use;
-
-std::uint32_t user_unicast_port(const fdds::DomainParticipantQos& qos, std::uint32_t domain,
-                                int id) {
-  const auto& p = qos.wire_protocol().port;
-  return p.portBase + p.domainIDGain * domain + p.offsetd3 +
-         p.participantIDGain * static_cast<std::uint32_t>(id);
-}
-
-// The participant id to use (-1: let Fast DDS choose), reserved in shm_ids_in_use.
-int reserve_shm_participant_id(const fdds::DomainParticipantQos& qos, const DdsParams& params) {
-  const auto domain = static_cast<std::uint32_t>(params.domain_id);
-  std::lock_guard lock(shm_ids_mutex);
-  std::vector<ShmPortState> states;
-  for (int id = 0; id < params.localhost_participants; ++id)
-    states.push_back(shm_port_state(user_unicast_port(qos, domain, id)));
-  const int chosen = choose_shm_participant_id(states, shm_ids_in_use);
-  if (chosen >= 0) {
-    shm_ids_in_use.insert(chosen);
-    return chosen;
-  }
-  spdlog::warn(
-      "DDS: every participant id 0..{} on domain {} has a shared-memory port in use or left by a "
-      "killed process ({} of them); Fast DDS picks the id, and a subscriber may miss data from "
-      "writers that knew the dead one (raise dds.localhost_participants, or delete "
-      "/dev/shm/fastrtps_* when no DDS process runs)",
-      params.localhost_participants - 1, params.domain_id,
-      std::count(states.begin(), states.end(), ShmPortState::kZombie));
-  return -1;
-}
-
-void release_shm_participant_id(int id) {
-  if (id < 0) return;
-  std::lock_guard lock(shm_ids_mutex);
-  shm_ids_in_use.erase(id);
-}
-
 }  // namespace
-
-int choose_shm_participant_id(const std::vector<ShmPortState>& states, const std::set<int>& taken) {
-  int chosen = -1;
-  for (int id = 0; id < static_cast<int>(states.size()); ++id) {
-    if (taken.contains(id)) continue;
-    if (states[id] == ShmPortState::kFree) return id;
-    if (states[id] == ShmPortState::kLeftover && chosen < 0) chosen = id;
-  }
-  return chosen;
-}
-
-ShmPortState shm_port_state(std::uint32_t port) {
-  const std::string segment = "/dev/shm/fastrtps_port" + std::to_string(port);
-  struct stat lock_file {};
-  if (::stat((segment + "_el").c_str(), &lock_file) != 0) {
-    if (errno != ENOENT) return ShmPortState::kLive;  // unreadable: assume someone uses it
-    return ::access(segment.c_str(), F_OK) == 0 ? ShmPortState::kLeftover : ShmPortState::kFree;
-  }
-  // Held or not, read from /proc/locks without taking the lock ourselves (taking it, even for an
-  // instant, could make a participant that is opening the port fail and leave a zombie).
-  // Lines read "1: FLOCK  ADVISORY  WRITE 4242 00:1a:1234 0 EOF" (major:minor in hex, inode).
-  std::ifstream locks("/proc/locks");
-  if (!locks) return ShmPortState::kLive;
-  char dev_ino[64];
-  std::snprintf(dev_ino, sizeof dev_ino, "%02x:%02x:%lu", major(lock_file.st_dev),
-                minor(lock_file.st_dev), static_cast<unsigned long>(lock_file.st_ino));
-  const std::string wanted = std::string(" ") + dev_ino + " ";
-  for (std::string line; std::getline(locks, line);)
-    if (line.find("FLOCK") != std::string::npos && line.find(wanted) != std::string::npos)
-      return ShmPortState::kLive;
-  return ShmPortState::kZombie;
-}
-
-std::uint32_t shm_user_port(int domain, int participant_id) {
-  return user_unicast_port(fdds::DomainParticipantQos{}, static_cast<std::uint32_t>(domain),
-                           participant_id);
-}
 
 void load_profiles(const DdsParams& params) {
   static std::mutex mutex;
@@ -215,12 +120,10 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
   auto& transport = qos.transport();
   transport.use_builtin_transports = false;
   transport.user_transports.clear();
-  if (params.shared_memory) {
-    auto shm = std::make_shared<SharedMemTransportDescriptor>();
-    shm->segment_size(4u << 20);
-    shm->port_queue_capacity(4096);
-    transport.user_transports.push_back(shm);
-  }
+  // Our shared-memory transport, registered before UDP so that it serves every peer it can
+  // reach (shm_transport.hpp says why it is not Fast DDS's).
+  if (params.shared_memory)
+    transport.user_transports.push_back(std::make_shared<ShmTransportDescriptor>());
   auto udp = std::make_shared<UDPv4TransportDescriptor>();
   auto& builtin = qos.wire_protocol().builtin;
   builtin.metatrafficUnicastLocatorList.clear();
@@ -286,19 +189,7 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
 
 Participant::Participant(const DdsParams& params, const std::string& name) : params_(params) {
   fdds::DomainParticipantQos qos = participant_qos(params, name);
-  // With shared memory, choose the id (unless the profiles file fixes one).
-  if (params.shared_memory && qos.wire_protocol().participant_id < 0) {
-    shm_id_.reset(reserve_shm_participant_id(qos, params));
-    qos.wire_protocol().participant_id = shm_id_.get();
-  }
   participant_ = factory().create_participant(params.domain_id, qos);
-  if (participant_ == nullptr && shm_id_.get() >= 0) {
-    // The id may belong to a participant of this process whose id Fast DDS chose (one without
-    // shared memory): let Fast DDS choose this one too.
-    shm_id_.reset();
-    qos.wire_protocol().participant_id = -1;
-    participant_ = factory().create_participant(params.domain_id, qos);
-  }
   if (participant_ == nullptr)
     throw Error(params.security.enabled
                     ? "DDS: cannot create the participant: DDS-Security rejected the "
@@ -322,11 +213,6 @@ Participant::~Participant() {
     spdlog::warn("DDS: could not delete every entity of the participant");
   if (factory().delete_participant(participant_) != ReturnCode_t::RETCODE_OK)
     spdlog::warn("DDS: could not delete the participant");
-}
-
-void Participant::ShmId::reset(int id) {
-  release_shm_participant_id(id_);
-  id_ = id;
 }
 
 fdds::Topic* Participant::topic(std::string_view topic_name, fdds::TypeSupport type) {
@@ -383,10 +269,44 @@ fdds::DataReader* Participant::create_reader(std::string_view topic_name) {
 
 fdds::DataReader* Participant::create_reader(std::string_view topic_name,
                                              const fdds::DataReaderQos& qos) {
-  fdds::DataReader* r = subscriber_->create_datareader(topic(topic_name), qos);
-  if (r == nullptr)
-    throw Error("DDS: cannot subscribe to '" + std::string(topic_name) + "'" +
-                (params_.security.enabled ? ": the permissions do not allow it" : ""));
+  auto fail = [&] {
+    return Error("DDS: cannot subscribe to '" + std::string(topic_name) + "'" +
+                 (params_.security.enabled ? ": the permissions do not allow it" : ""));
+  };
+  // With shared memory the reader lists its own locators: a shared-memory port of its own,
+  // then the participant's UDP ones, so that peers without our transport still reach it.
+  fdds::DataReaderQos with_shm = qos;
+  std::uint32_t shm_port = 0;
+  const std::string shm_dir = "/dev/shm";
+  if (params_.shared_memory && qos.endpoint().unicast_locator_list.empty() &&
+      qos.endpoint().multicast_locator_list.empty()) {
+    if (!udp_defaults_probed_) {
+      // The participant's default (UDP) locators, as Fast DDS computed them, from a reader
+      // that uses them (best effort, volatile, deleted at once).
+      fdds::DataReaderQos probe_qos = qos;
+      probe_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+      probe_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+      fdds::DataReader* probe = subscriber_->create_datareader(topic(topic_name), probe_qos);
+      if (probe == nullptr) throw fail();
+      probe->get_listening_locators(udp_defaults_);
+      subscriber_->delete_datareader(probe);
+      udp_defaults_probed_ = true;
+    }
+    std::string why;
+    shm_port = shm::reserve_port(shm_dir, &why);
+    if (shm_port == 0) {
+      spdlog::warn("DDS shared memory: {}; '{}' is read over UDP only", why, topic_name);
+    } else {
+      auto& list = with_shm.endpoint().unicast_locator_list;
+      list.push_back(shm::locator(shm_dir, shm_port));
+      for (const auto& l : udp_defaults_) list.push_back(l);
+    }
+  }
+  fdds::DataReader* r = subscriber_->create_datareader(topic(topic_name), with_shm);
+  if (r == nullptr) {
+    if (shm_port != 0) shm::release_port(shm_dir, shm_port);
+    throw fail();
+  }
   return r;
 }
 

@@ -44,11 +44,11 @@ struct DdsParams {
   // or be a client of the server at that address:port. Both empty: not used.
   std::string discovery_server_listen;
   std::string discovery_server;
-  // Fast DDS's shared-memory transport next to UDP. A participant with it takes a participant id
-  // whose port no killed process left behind (docs/dds.md, "Shared memory after a crash").
+  // The project's lock-free shared-memory transport (shm_transport.hpp) next to UDP: peers on
+  // this host that have it are served by it alone, others by UDP.
   bool shared_memory = true;
-  // Off by default for the same reason: a reader killed while it holds its notification lock
-  // makes a 2.9.1 writer throw from its own threads.
+  // Off by default: with Fast DDS 2.9.1 a reader killed while it holds its notification lock
+  // makes the writer throw from its own threads.
   bool data_sharing = false;
   SecurityParams security;
 
@@ -68,8 +68,7 @@ struct DdsParams {
     v("frame_id", frame_id, "header.frame_id of rt/imu/data and rt/imu/mag (the IMU body frame)");
     v("localhost_participants", localhost_participants,
       "localhost scope: participant ids probed on 127.0.0.1 for discovery; raising it lets "
-      "more local processes meet at the cost of more discovery datagrams (any scope, with "
-      "shared_memory: the range a participant's id is chosen from)",
+      "more local processes meet at the cost of more discovery datagrams",
       config::Range{1, 120});
     v("network_interfaces", network_interfaces,
       "network scope: IPv4 addresses of the interfaces to use (empty: all)");
@@ -83,8 +82,9 @@ struct DdsParams {
       "no multicast (empty: no); `fastdds discovery -i 0 -l IP -p PORT` or another ahrs with "
       "discovery_server_listen can be the server");
     v("shared_memory", shared_memory,
-      "also use Fast DDS's shared-memory transport between processes on this host (each "
-      "participant takes an id whose port no killed process left behind; docs/dds.md)");
+      "between ahrs processes on this host, deliver by the project's lock-free shared-memory "
+      "transport (/dev/shm/ahrs_shm_port<N>) instead of UDP; a killed peer never blocks a "
+      "writer (docs/dds.md); other DDS stacks are served by UDP either way");
     v("data_sharing", data_sharing,
       "deliver ahrs/attitude, ahrs/calibration and ahrs/status by Fast DDS data-sharing between "
       "processes on this host (AUTOMATIC on every writer and reader; off: with Fast DDS 2.9.1 a "

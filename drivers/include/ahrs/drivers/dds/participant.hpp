@@ -35,21 +35,6 @@ void load_profiles(const DdsParams& params);
 // The participant QoS this configuration produces (exposed for tests and the benchmark).
 fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::string& name);
 
-// Shared-memory ports (docs/dds.md, "Shared memory after a crash"): the state of Fast DDS's port
-// `port` in /dev/shm, and the port of a participant id with the default port numbers. A
-// participant with shared memory takes the lowest id whose port is kFree, else kLeftover.
-enum class ShmPortState {
-  kFree,      // no segment, no lock file
-  kLeftover,  // a segment without a lock file: closed cleanly, or rebuilt by a writer
-  kLive,      // the lock file is held: a running participant reads it
-  kZombie,    // the lock file is left unlocked: its reader was killed
-};
-ShmPortState shm_port_state(std::uint32_t port);
-std::uint32_t shm_user_port(int domain, int participant_id);
-// Given the state of the port of ids 0..n-1 and the ids this process uses: the lowest kFree id,
-// else the lowest kLeftover one, else -1.
-int choose_shm_participant_id(const std::vector<ShmPortState>& states, const std::set<int>& taken);
-
 class Participant {
  public:
   Participant(const DdsParams& params, const std::string& name);
@@ -71,8 +56,6 @@ class Participant {
   fdds::Topic* topic(std::string_view topic_name, fdds::TypeSupport type);
 
   fdds::DomainParticipant* get() const { return participant_; }
-  // The participant id chosen for shared memory (-1: none, Fast DDS chose it).
-  int shm_participant_id() const { return shm_id_.get(); }
   const DdsParams& params() const { return params_; }
 
  private:
@@ -82,22 +65,10 @@ class Participant {
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
-  // The id chosen for shared memory (-1: Fast DDS's choice), given back to this process's pool
-  // when the participant is deleted or its constructor throws.
-  class ShmId {
-   public:
-    ShmId() = default;
-    ShmId(const ShmId&) = delete;
-    ShmId& operator=(const ShmId&) = delete;
-    ~ShmId() { reset(); }
-    void reset(int id = -1);  // gives back the id held, then holds `id`
-    int get() const { return id_; }
-
-   private:
-    int id_ = -1;
-  };
-  ShmId shm_id_;
   std::map<std::string, fdds::Topic*, std::less<>> topics_;
+  // The participant's default unicast locators (UDP), read once for readers' locator lists.
+  eprosima::fastdds::rtps::LocatorList udp_defaults_;
+  bool udp_defaults_probed_ = false;
 };
 
 }  // namespace ahrs::drivers::dds
