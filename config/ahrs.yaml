@@ -600,7 +600,7 @@ dds:
   # header.frame_id of rt/imu/data and rt/imu/mag (the IMU body frame)
   frame_id: "imu_link"
 
-  # localhost scope: participant ids probed on 127.0.0.1 for discovery; raising it lets more local processes meet at the cost of more discovery datagrams (any scope, with shared_memory: the range a participant's id is chosen from) [range 1.0 .. 120.0]
+  # localhost scope: participant ids probed on 127.0.0.1 for discovery; raising it lets more local processes meet at the cost of more discovery datagrams [range 1.0 .. 120.0]
   localhost_participants: 32
 
   # network scope: IPv4 addresses of the interfaces to use (empty: all)
@@ -615,7 +615,7 @@ dds:
   # network scope: discover through the Fast DDS discovery server (id 0) at this IPv4:port, no multicast (empty: no); `fastdds discovery -i 0 -l IP -p PORT` or another ahrs with discovery_server_listen can be the server
   discovery_server: ""
 
-  # also use Fast DDS's shared-memory transport between processes on this host (each participant takes an id whose port no killed process left behind; docs/dds.md)
+  # between ahrs processes on this host, deliver by the project's lock-free shared-memory transport (/dev/shm/ahrs_shm_port<N>) instead of UDP; a killed peer never blocks a writer (docs/dds.md); other DDS stacks are served by UDP either way
   shared_memory: true
 
   # deliver ahrs/attitude, ahrs/calibration and ahrs/status by Fast DDS data-sharing between processes on this host (AUTOMATIC on every writer and reader; off: with Fast DDS 2.9.1 a subscriber killed mid-stream can terminate the publisher; docs/dds.md)

@@ -187,8 +187,11 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
   return qos;
 }
 
-Participant::Participant(const DdsParams& params, const std::string& name) : params_(params) {
-  fdds::DomainParticipantQos qos = participant_qos(params, name);
+Participant::Participant(const DdsParams& params, const std::string& name)
+    : Participant(params, participant_qos(params, name)) {}
+
+Participant::Participant(const DdsParams& params, const fdds::DomainParticipantQos& qos)
+    : params_(params) {
   participant_ = factory().create_participant(params.domain_id, qos);
   if (participant_ == nullptr)
     throw Error(params.security.enabled

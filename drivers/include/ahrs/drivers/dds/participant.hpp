@@ -38,6 +38,9 @@ fdds::DomainParticipantQos participant_qos(const DdsParams& params, const std::s
 class Participant {
  public:
   Participant(const DdsParams& params, const std::string& name);
+  // With a participant QoS of the caller's (the benchmark's bare Fast DDS side); `params` still
+  // decide the domain and the readers' locators (params.shared_memory: ours).
+  Participant(const DdsParams& params, const fdds::DomainParticipantQos& qos);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
