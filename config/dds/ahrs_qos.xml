@@ -35,7 +35,7 @@
          2.9.1 a data-sharing reader killed while it holds its notification mutex makes the
          writer's heartbeat thread throw boost::interprocess_exception ("owner died without
          unlocking?") and terminate the publishing process (reproduced about 1 kill in 6 by
-         DdsFaults.KilledAndRestartedSubscriber...). The samples go by shared memory (dds.shared_memory, on by
+         DdsFaults.KilledAndRestartedSubscriber...). The samples go by ahrs's own shared memory (dds.shared_memory, on by
          default; docs/dds.md) or UDP on 127.0.0.1. Turn
          data-sharing on in your own profiles file (dds.profiles_file) only where no subscriber
          can die. -->

@@ -114,9 +114,12 @@ inline void expect_consecutive_attitudes(const std::vector<json>& lines, TimeNs 
   ASSERT_FALSE(lines.empty());
   std::uint64_t prev = lines.front()["seq"].get<std::uint64_t>() - 1;
   std::size_t gaps = 0;
+  std::string first_gap;
   for (const auto& j : lines) {
     const auto seq = j["seq"].get<std::uint64_t>();
-    if (seq != prev + 1) ++gaps;
+    if (seq != prev + 1 && gaps++ == 0)
+      first_gap = " (first: " + std::to_string(prev) + " then " + std::to_string(seq) + ", line " +
+                  std::to_string(&j - lines.data()) + ")";
     prev = seq;
     const AttitudeRecord want = record(seq, period_ns);
     EXPECT_EQ(j["sensor_stamp_ns"].get<TimeNs>(), want.t_ns);
@@ -124,7 +127,7 @@ inline void expect_consecutive_attitudes(const std::vector<json>& lines, TimeNs 
     EXPECT_EQ(j["q_wxyz"][3].get<double>(), want.q_wxyz[3]);
     EXPECT_TRUE(j["calibration_in_use"].get<bool>());
   }
-  EXPECT_EQ(gaps, 0u) << "sequence numbers jumped";
+  EXPECT_EQ(gaps, 0u) << "sequence numbers jumped" << first_gap;
 }
 
 }  // namespace ahrs::drivers::dds::fixtures

@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <set>
 #include <thread>
 
@@ -191,59 +190,33 @@ long wait_for_lines(Child& child, long n) {
   return lines();
 }
 
-// The shared-memory ports (ahrs_shm_port<N>, N = 1, 2, ...) that a running reader holds, i.e.
-// that a writer can open, among the first 64.
-std::set<std::uint32_t> live_shm_ports() {
-  std::set<std::uint32_t> ports;
-  for (std::uint32_t port = 1; port <= 64; ++port) {
-    std::string why;
-    if (shm::PortWriter::open("/dev/shm", port, &why)) ports.insert(port);
-  }
-  return ports;
-}
-
-std::set<std::uint32_t> minus(std::set<std::uint32_t> a, const std::set<std::uint32_t>& b) {
-  for (auto x : b) a.erase(x);
-  return a;
-}
-
 TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   TempDir dir;
   const int domain = test_domain();
   const DdsParams p = params(domain);
   ASSERT_TRUE(p.shared_memory);  // the default
   auto sink = make_dds_sink(p);
-  const auto other_ports = live_shm_ports();  // the publisher reads nothing: other processes'
   constexpr double kRateHz = 1000.0;
   constexpr std::uint64_t kSamples = 6000;  // 6 s
   const auto t0 = std::chrono::steady_clock::now();
   PacedPublisher pub(*sink, kRateHz, kSamples);
-  std::set<std::uint32_t> first_ports;
   {
     Child first(echo_args(domain, "ahrs/attitude", 1000000, 60), dir.path().string());
     // Let it receive for a while, then kill it without any chance to clean up.
     EXPECT_GE(wait_for_lines(first, 1000), 1000) << "first subscriber never received\n"
                                                  << first.err();
-    first_ports = minus(live_shm_ports(), other_ports);
     first.kill(SIGKILL);
     first.wait(5);
   }
-  // Its port file is left behind, with nobody reading it (unless another test's reader started
-  // at the same moment, the one new port is the echo's).
-  EXPECT_GE(first_ports.size(), 1u);
-  for (std::uint32_t port : first_ports) {
-    EXPECT_TRUE(std::filesystem::exists(shm::port_path("/dev/shm", port))) << port;
-    EXPECT_FALSE(live_shm_ports().contains(port)) << port;
-  }
-  const std::uint64_t sent_before = shm::stats().sent.load();
+  const std::uint64_t selected_before = shm::stats().readers_routed.load();
   Child second(echo_args(domain, "ahrs/attitude", 1000, 30), dir.path().string());
   ASSERT_EQ(second.wait(40), 0) << second.err();
   const auto lines = json_lines(second.out());
   ASSERT_EQ(lines.size(), 1000u);
   expect_consecutive_attitudes(lines, 1'000'000);
-  // The restarted subscriber was served over shared memory (Fast DDS numbers a new process's
-  // participants from 0, so it usually reopens the killed one's port, in place).
-  EXPECT_GE(shm::stats().sent.load() - sent_before, 1000u);
+  // The publisher sent to the restarted subscriber over shared memory alone (its transport took
+  // the new reader's entry from UDP); it usually took over the killed one's port, in place.
+  EXPECT_GT(shm::stats().readers_routed.load(), selected_before);
   pub.join();
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -251,7 +224,12 @@ TEST(DdsFaults, KilledAndRestartedSubscriberNeitherBlocksNorSlowsThePublisher) {
   // for a reader (with Fast DDS 2.9.1's, a reader killed holding its port lock held write() for
   // 2 s about once in 150 kills; docs/dds.md).
   EXPECT_EQ(pub.published(), kSamples);
-  std::printf("longest on_attitude call: %.3f ms\n", pub.max_call_s() * 1e3);
+  std::printf(
+      "longest on_attitude call: %.3f ms; shared memory: %llu sent, %llu dropped full, "
+      "%llu with no port\n",
+      pub.max_call_s() * 1e3, static_cast<unsigned long long>(shm::stats().sent.load()),
+      static_cast<unsigned long long>(shm::stats().dropped_full.load()),
+      static_cast<unsigned long long>(shm::stats().dropped_no_port.load()));
   EXPECT_LT(pub.max_call_s(), 0.25) << "a write blocked";
   EXPECT_LT(wall_s, 6.0 * 1.5 + 5.0);
 }

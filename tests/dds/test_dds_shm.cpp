@@ -1,6 +1,7 @@
 // The shared-memory transport's ports (drivers/include/ahrs/drivers/dds/shm_transport.hpp), with
 // real files, real processes killed with SIGKILL and real threads.
 #include <gtest/gtest.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -37,7 +38,10 @@ class Holder {
     }
     ::close(fds[1]);
     char ok = '0';
-    EXPECT_EQ(::read(fds[0], &ok, 1), 1);
+    pollfd p{fds[0], POLLIN, 0};
+    if (::poll(&p, 1, 10000) == 1) {
+      EXPECT_EQ(::read(fds[0], &ok, 1), 1);
+    }
     ::close(fds[0]);
     ready_ = ok == '1';
   }
@@ -253,6 +257,8 @@ TEST(DdsShm, SleepingReaderIsWokenForEveryMessageOfConcurrentWriters) {
   constexpr std::uint32_t kEach = 20000;
   std::vector<std::uint32_t> next(2, 0);
   std::atomic<bool> bad{false};
+  int timeouts = 0;
+  const std::atomic<bool> keep_going{true};
   std::thread rx([&] {
     const auto deadline = Clock::now() + std::chrono::seconds(60);
     while ((next[0] < kEach || next[1] < kEach) && Clock::now() < deadline) {
@@ -263,7 +269,7 @@ TEST(DdsShm, SleepingReaderIsWokenForEveryMessageOfConcurrentWriters) {
         if (size != 64 || w > 1 || seq != next[w]) bad = true;
         if (w <= 1) next[w] = seq + 1;
       });
-      if (n == 0) reader->wait(std::chrono::seconds(5));
+      if (n == 0 && !reader->wait(std::chrono::seconds(5), keep_going)) ++timeouts;
     }
   });
   std::vector<std::thread> tx;
@@ -287,8 +293,47 @@ TEST(DdsShm, SleepingReaderIsWokenForEveryMessageOfConcurrentWriters) {
   EXPECT_FALSE(bad);
   EXPECT_EQ(next[0], kEach);
   EXPECT_EQ(next[1], kEach);
-  // The last messages woke the reader; it did not sit out a 5 s wait.
+  // Every message woke the reader: it never sat out a 5 s wait.
+  EXPECT_EQ(timeouts, 0);
   EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 2.0);
+  // A reader told to stop does not sleep at all.
+  const std::atomic<bool> stop{false};
+  const auto t1 = Clock::now();
+  EXPECT_TRUE(reader->wait(std::chrono::seconds(5), stop));
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t1).count(), 1.0);
+}
+
+// A reader's port: the lowest number no running reader holds, a killed reader's taken over;
+// handed to the transport when it opens that port, or given back.
+TEST(DdsShm, ReadersReserveTheLowestPortNoRunningReaderHolds) {
+  TempDir dir;
+  std::string why;
+  auto one = PortReader::open(dir.path(), 1, &why);
+  ASSERT_TRUE(one) << why;
+  Holder dead([&] {
+    std::string w;
+    static std::unique_ptr<PortReader> r;
+    r = PortReader::open(dir.path(), 2, &w);
+    return r != nullptr;
+  });
+  ASSERT_TRUE(dead.ready());
+  EXPECT_EQ(reserve_port(dir.path(), &why), 3u) << why;  // 1 ours, 2 the child's
+  dead.kill();
+  EXPECT_EQ(reserve_port(dir.path(), &why), 2u) << why;  // the killed one's
+  EXPECT_EQ(reserve_port(dir.path(), &why), 4u) << why;
+  EXPECT_TRUE(release_port(dir.path(), 4));
+  EXPECT_FALSE(release_port(dir.path(), 4));
+  EXPECT_EQ(reserve_port(dir.path(), &why), 4u) << why;
+  for (std::uint32_t p : {2u, 3u, 4u}) EXPECT_TRUE(release_port(dir.path(), p));
+  EXPECT_EQ(reserve_port(dir.path() / "missing", &why), 0u);
+  EXPECT_EQ(why, port_path(dir.path() / "missing", 1) + ": No such file or directory");
+  // The locator names the port and this host's files, in the IPv6 discard prefix.
+  const auto l = locator(dir.path(), 7);
+  EXPECT_EQ(l.kind, kShmLocatorKind);
+  EXPECT_EQ(l.port, 7u);
+  EXPECT_EQ(l.address[0], 0x01);
+  for (int i = 1; i < 8; ++i) EXPECT_EQ(l.address[i], 0) << i;
+  EXPECT_EQ(locator(dir.path(), 9).address[15], l.address[15]);
 }
 
 }  // namespace

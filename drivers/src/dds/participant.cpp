@@ -192,6 +192,8 @@ Participant::Participant(const DdsParams& params, const std::string& name)
 
 Participant::Participant(const DdsParams& params, const fdds::DomainParticipantQos& qos)
     : params_(params) {
+  for (const auto& t : qos.transport().user_transports)
+    if (std::dynamic_pointer_cast<ShmTransportDescriptor>(t)) has_shm_transport_ = true;
   participant_ = factory().create_participant(params.domain_id, qos);
   if (participant_ == nullptr)
     throw Error(params.security.enabled
@@ -281,7 +283,7 @@ fdds::DataReader* Participant::create_reader(std::string_view topic_name,
   fdds::DataReaderQos with_shm = qos;
   std::uint32_t shm_port = 0;
   const std::string shm_dir = "/dev/shm";
-  if (params_.shared_memory && qos.endpoint().unicast_locator_list.empty() &&
+  if (has_shm_transport_ && qos.endpoint().unicast_locator_list.empty() &&
       qos.endpoint().multicast_locator_list.empty()) {
     if (!udp_defaults_probed_) {
       // The participant's default (UDP) locators, as Fast DDS computed them, from a reader
@@ -291,8 +293,11 @@ fdds::DataReader* Participant::create_reader(std::string_view topic_name,
       probe_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
       fdds::DataReader* probe = subscriber_->create_datareader(topic(topic_name), probe_qos);
       if (probe == nullptr) throw fail();
-      probe->get_listening_locators(udp_defaults_);
+      eprosima::fastdds::rtps::LocatorList listening;
+      probe->get_listening_locators(listening);
       subscriber_->delete_datareader(probe);
+      for (const auto& l : listening)
+        if (!IPLocator::isMulticast(l)) udp_defaults_.push_back(l);
       udp_defaults_probed_ = true;
     }
     std::string why;
@@ -300,16 +305,22 @@ fdds::DataReader* Participant::create_reader(std::string_view topic_name,
     if (shm_port == 0) {
       spdlog::warn("DDS shared memory: {}; '{}' is read over UDP only", why, topic_name);
     } else {
+      // Ours last: a peer keeps at most 4 unicast locators of a reader (Fast DDS's default
+      // allocation), so on a host with many interfaces ours is the one dropped, not a UDP one.
       auto& list = with_shm.endpoint().unicast_locator_list;
-      list.push_back(shm::locator(shm_dir, shm_port));
       for (const auto& l : udp_defaults_) list.push_back(l);
+      list.push_back(shm::locator(shm_dir, shm_port));
     }
   }
   fdds::DataReader* r = subscriber_->create_datareader(topic(topic_name), with_shm);
-  if (r == nullptr) {
-    if (shm_port != 0) shm::release_port(shm_dir, shm_port);
-    throw fail();
-  }
+  // A port still reserved was never opened by the transport (a reader not enabled, or a
+  // profile that moved it): give it back, so that no writer takes it for a live reader.
+  if (shm_port != 0 && shm::release_port(shm_dir, shm_port) && r != nullptr)
+    spdlog::warn(
+        "DDS shared memory: the transport did not open port {} for '{}'; it is read over "
+        "UDP",
+        shm_port, topic_name);
+  if (r == nullptr) throw fail();
   return r;
 }
 

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -70,13 +71,15 @@ constexpr std::size_t align8(std::size_t n) {
 }
 
 // Open-file-description record lock on one byte: taken (or tested) without ever waiting.
-bool ofd_try_lock(int fd, off_t byte) {
+enum class Lock { kTaken, kHeld, kUnsupported };
+Lock ofd_try_lock(int fd, off_t byte) {
   struct flock fl {};
   fl.l_type = F_WRLCK;
   fl.l_whence = SEEK_SET;
   fl.l_start = byte;
   fl.l_len = 1;
-  return ::fcntl(fd, F_OFD_SETLK, &fl) == 0;
+  if (::fcntl(fd, F_OFD_SETLK, &fl) == 0) return Lock::kTaken;
+  return errno == EAGAIN || errno == EACCES ? Lock::kHeld : Lock::kUnsupported;
 }
 bool ofd_locked_by_other(int fd, off_t byte) {
   struct flock fl {};
@@ -113,7 +116,7 @@ std::string errno_text() {
 }  // namespace
 
 std::string port_path(const std::string& directory, std::uint32_t port) {
-  return directory + "/ahrs_shm_port" + std::to_string(port);
+  return directory + "/ahrs_shm_v1_port" + std::to_string(port);  // v1: this layout
 }
 
 Stats& stats() {
@@ -133,8 +136,9 @@ std::unique_ptr<PortReader> PortReader::open(const std::string& directory, std::
       *why = path + ": " + errno_text();
       return nullptr;
     }
-    if (!ofd_try_lock(fd, 0)) {
-      *why = path + ": a running reader holds it";
+    if (const Lock l = ofd_try_lock(fd, 0); l != Lock::kTaken) {
+      *why = path + (l == Lock::kHeld ? ": a running reader holds it"
+                                      : ": no record locks here: " + errno_text());
       ::close(fd);
       return nullptr;
     }
@@ -211,6 +215,11 @@ std::size_t PortReader::poll(const std::function<void(const unsigned char*, std:
       std::uint32_t size;
       std::memcpy(&size, ring + pos, sizeof size);
       if (size == kWrap) {
+        if (pos == 0 || kLaneBytes - pos >= head - tail) {  // a wrap is followed by a record
+          stats().corrupt_lanes.fetch_add(1, std::memory_order_relaxed);
+          tail = head;
+          break;
+        }
         tail += kLaneBytes - pos;
         continue;
       }
@@ -230,18 +239,23 @@ std::size_t PortReader::poll(const std::function<void(const unsigned char*, std:
   return delivered;
 }
 
-void PortReader::wait(std::chrono::milliseconds timeout) {
+bool PortReader::wait(std::chrono::milliseconds timeout, const std::atomic<bool>& keep_going) {
   PortHeader& h = seg_->header;
   const std::uint32_t seen = h.wake.load();
   h.sleeping.store(1);
-  if (!has_data()) {
+  bool timed_out = false;
+  // keep_going is read after `seen`: a stop() that clears it then calls wake() either is seen
+  // here or changes `wake`, so the futex returns at once.
+  if (!has_data() && keep_going.load()) {
     const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count();
     struct timespec ts {};
     ts.tv_sec = static_cast<time_t>(ns / 1000000000);
     ts.tv_nsec = static_cast<long>(ns % 1000000000);
-    futex(&h.wake, FUTEX_WAIT, seen, &ts);  // returns at once if a sender bumped `wake`
+    // Returns at once if a sender bumped `wake` since `seen`.
+    timed_out = futex(&h.wake, FUTEX_WAIT, seen, &ts) != 0 && errno == ETIMEDOUT;
   }
   h.sleeping.store(0);
+  return !timed_out;
 }
 
 void PortReader::wake() {
@@ -272,9 +286,15 @@ std::unique_ptr<PortWriter> PortWriter::open(const std::string& directory, std::
   if (!ofd_locked_by_other(fd, 0)) return fail("no running reader");
   std::size_t lane = kLanes;
   for (std::size_t i = 0; i < kLanes && lane == kLanes; ++i)
-    if (ofd_try_lock(fd, static_cast<off_t>(1 + i))) lane = i;
+    if (ofd_try_lock(fd, static_cast<off_t>(1 + i)) == Lock::kTaken) lane = i;
   if (lane == kLanes)
     return fail("all " + std::to_string(kLanes) + " sender lanes are taken by running processes");
+  // The pages this sender will touch, allocated now: on a full /dev/shm that fails here (and the
+  // reader is served over UDP) instead of raising SIGBUS in a later push.
+  if (::posix_fallocate(fd, 0, static_cast<off_t>(kRingsOffset)) != 0 ||
+      ::posix_fallocate(fd, static_cast<off_t>(kRingsOffset + lane * kLaneBytes),
+                        static_cast<off_t>(kLaneBytes)) != 0)
+    return fail("cannot allocate its lane (is /dev/shm full?)");
   Segment* seg = map_segment(fd);
   if (seg == nullptr) return fail("mmap: " + errno_text());
   if (seg->header.closed.load() != 0) {
@@ -339,15 +359,19 @@ std::uint32_t reserve_port(const std::string& directory, std::string* why) {
       reserved.emplace(std::make_pair(directory, port), std::move(reader));
       return port;
     }
-    if (why->find("a running reader holds it") == std::string::npos) return 0;  // cannot at all
+    // Held by a running reader, or another user's file: try the next. No directory, or no
+    // record locks on it: no port will do.
+    if (why->find("No such file or directory") != std::string::npos ||
+        why->find("no record locks") != std::string::npos)
+      return 0;
   }
   *why = directory + ": all " + std::to_string(kMaxPorts) + " shared-memory ports are in use";
   return 0;
 }
 
-void release_port(const std::string& directory, std::uint32_t port) {
+bool release_port(const std::string& directory, std::uint32_t port) {
   std::lock_guard lock(reserved_mutex);
-  reserved.erase({directory, port});
+  return reserved.erase({directory, port}) != 0;
 }
 
 // The reservation of `port`, handed to the input channel that opens it (nullptr: none).
@@ -488,6 +512,9 @@ class ShmTransport : public rtps::TransportInterface {
       for (std::size_t j = 0; j < entry->unicast.size(); ++j)
         if (!selector.is_selected(entry->unicast[j])) entry->state.unicast.push_back(j);
       selector.select(i);
+      std::lock_guard lock(routed_mutex_);
+      if (routed_.insert(entry->remote_guid).second)
+        shm::stats().readers_routed.fetch_add(1, std::memory_order_relaxed);
     }
   }
 
@@ -580,7 +607,7 @@ class ShmTransport : public rtps::TransportInterface {
       const std::size_t n = in.reader->poll([&](const unsigned char* data, std::uint32_t size) {
         receiver->OnDataReceived(data, size, local, remote);
       });
-      if (n == 0) in.reader->wait(std::chrono::milliseconds(200));
+      if (n == 0) in.reader->wait(std::chrono::milliseconds(200), in.running);
     }
   }
 
@@ -637,6 +664,8 @@ class ShmTransport : public rtps::TransportInterface {
   std::map<std::uint32_t, std::unique_ptr<Input>> inputs_;
   std::mutex send_mutex_;
   std::map<std::uint32_t, WriterSlot> writers_;
+  mutable std::mutex routed_mutex_;
+  mutable std::set<eprosima::fastrtps::rtps::GUID_t> routed_;  // readers served by shared memory
 };
 
 ShmSender::ShmSender(ShmTransport& transport) : SenderResource(kShmLocatorKind) {

@@ -83,7 +83,7 @@ struct DdsParams {
       "discovery_server_listen can be the server");
     v("shared_memory", shared_memory,
       "between ahrs processes on this host, deliver by the project's lock-free shared-memory "
-      "transport (/dev/shm/ahrs_shm_port<N>) instead of UDP; a killed peer never blocks a "
+      "transport (/dev/shm/ahrs_shm_v1_port<N>) instead of UDP; a killed peer never blocks a "
       "writer (docs/dds.md); other DDS stacks are served by UDP either way");
     v("data_sharing", data_sharing,
       "deliver ahrs/attitude, ahrs/calibration and ahrs/status by Fast DDS data-sharing between "

@@ -72,6 +72,7 @@ class Participant {
   // The participant's default unicast locators (UDP), read once for readers' locator lists.
   eprosima::fastdds::rtps::LocatorList udp_defaults_;
   bool udp_defaults_probed_ = false;
+  bool has_shm_transport_ = false;  // ShmTransportDescriptor is among the QoS's transports
 };
 
 }  // namespace ahrs::drivers::dds

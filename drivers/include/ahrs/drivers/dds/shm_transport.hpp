@@ -6,7 +6,7 @@
 // out a compiled-in 1 s lock timeout, twice, inside DataWriter::write: 2 s without delivery to
 // anyone. Here nothing is ever locked across processes:
 //
-// - One file per receiving port, /dev/shm/ahrs_shm_port<N>, sized once and never shrunk.
+// - One file per receiving port, /dev/shm/ahrs_shm_v1_port<N>, sized once and never shrunk.
 //   Every byte zero is a valid empty port, so no process has to initialise it under a lock.
 // - The port has kLanes single-producer / single-consumer byte rings: one per sending
 //   participant. A sender only moves its lane's head, the reader only its tail, both atomics.
@@ -63,7 +63,8 @@ std::string port_path(const std::string& directory, std::uint32_t port);
 // input channel for that port adopts the reservation.
 inline constexpr std::uint32_t kMaxPorts = 4096;
 std::uint32_t reserve_port(const std::string& directory, std::string* why);  // 0: none
-void release_port(const std::string& directory, std::uint32_t port);  // if still only reserved
+// Gives back a port that is still only reserved; true if it was.
+bool release_port(const std::string& directory, std::uint32_t port);
 eprosima::fastdds::rtps::Locator locator(const std::string& directory, std::uint32_t port);
 
 // Counters of one process (every transport instance), for tests and diagnostics.
@@ -73,6 +74,7 @@ struct Stats {
   std::atomic<std::uint64_t> dropped_no_port{0};   // no live reader / no free lane
   std::atomic<std::uint64_t> ports_taken_over{0};  // readers that reopened a killed reader's port
   std::atomic<std::uint64_t> corrupt_lanes{0};     // lanes reset because of an impossible length
+  std::atomic<std::uint64_t> readers_routed{0};  // remote readers a writer serves by shared memory
 };
 Stats& stats();
 
@@ -92,8 +94,9 @@ class PortReader {
 
   // Hands every complete message to fn(data, size) in lane order; returns how many.
   std::size_t poll(const std::function<void(const unsigned char*, std::uint32_t)>& fn);
-  // Sleeps until a sender may have written, wake() is called or `timeout` passes.
-  void wait(std::chrono::milliseconds timeout);
+  // Sleeps until a sender may have written, wake() is called or `timeout` passes; returns at once
+  // if keep_going is false. False: the timeout passed.
+  bool wait(std::chrono::milliseconds timeout, const std::atomic<bool>& keep_going);
   void wake();
   const std::string& path() const { return path_; }
 
