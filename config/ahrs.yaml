@@ -615,7 +615,7 @@ dds:
   # network scope: discover through the Fast DDS discovery server (id 0) at this IPv4:port, no multicast (empty: no); `fastdds discovery -i 0 -l IP -p PORT` or another ahrs with discovery_server_listen can be the server
   discovery_server: ""
 
-  # between ahrs processes on this host, deliver by the project's lock-free shared-memory transport (/dev/shm/ahrs_shm_port<N>) instead of UDP; a killed peer never blocks a writer (docs/dds.md); other DDS stacks are served by UDP either way
+  # between ahrs processes on this host, deliver by the project's lock-free shared-memory transport (/dev/shm/ahrs_shm_v1_port<N>) instead of UDP; a killed peer never blocks a writer (docs/dds.md); other DDS stacks are served by UDP either way
   shared_memory: true
 
   # deliver ahrs/attitude, ahrs/calibration and ahrs/status by Fast DDS data-sharing between processes on this host (AUTOMATIC on every writer and reader; off: with Fast DDS 2.9.1 a subscriber killed mid-stream can terminate the publisher; docs/dds.md)

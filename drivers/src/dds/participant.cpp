@@ -286,16 +286,29 @@ fdds::DataReader* Participant::create_reader(std::string_view topic_name,
   if (has_shm_transport_ && qos.endpoint().unicast_locator_list.empty() &&
       qos.endpoint().multicast_locator_list.empty()) {
     if (!udp_defaults_probed_) {
-      // The participant's default (UDP) locators, as Fast DDS computed them, from a reader
-      // that uses them (best effort, volatile, deleted at once).
+      // The participant's default (UDP) locators, as Fast DDS computed them, from a reader that
+      // uses them, on a topic of its own that no writer publishes (so nothing is ever sent to
+      // it), deleted at once. With DDS-Security, whose permissions name the topics allowed, on
+      // the reader's own topic, best effort and volatile.
+      fdds::Topic* own = params_.security.enabled
+                             ? nullptr
+                             : participant_->create_topic("ahrs/_locator_probe",
+                                                          topic(topic_name)->get_type_name(),
+                                                          fdds::TOPIC_QOS_DEFAULT);
       fdds::DataReaderQos probe_qos = qos;
       probe_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
       probe_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-      fdds::DataReader* probe = subscriber_->create_datareader(topic(topic_name), probe_qos);
-      if (probe == nullptr) throw fail();
+      fdds::DataReader* probe =
+          own != nullptr ? subscriber_->create_datareader(own, probe_qos) : nullptr;
+      if (probe == nullptr) probe = subscriber_->create_datareader(topic(topic_name), probe_qos);
+      if (probe == nullptr) {
+        if (own != nullptr) participant_->delete_topic(own);
+        throw fail();
+      }
       eprosima::fastdds::rtps::LocatorList listening;
       probe->get_listening_locators(listening);
       subscriber_->delete_datareader(probe);
+      if (own != nullptr) participant_->delete_topic(own);
       for (const auto& l : listening)
         if (!IPLocator::isMulticast(l)) udp_defaults_.push_back(l);
       udp_defaults_probed_ = true;
