@@ -73,13 +73,22 @@ std::vector<std::vector<unsigned char>> drain(PortReader& r) {
 
 constexpr std::uint32_t kPort = 9411;
 
-TEST(DdsShm, MessagesOfEverySizeArriveIntactInOrderAcrossManyWraps) {
+// A port with its reader and one writer, in a temporary folder.
+class DdsShmPair : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    reader = PortReader::open(dir.path(), kPort, &why);
+    ASSERT_TRUE(reader) << why;
+    writer = PortWriter::open(dir.path(), kPort, &why);
+    ASSERT_TRUE(writer) << why;
+  }
   TempDir dir;
   std::string why;
-  auto reader = PortReader::open(dir.path(), kPort, &why);
-  ASSERT_TRUE(reader) << why;
-  auto writer = PortWriter::open(dir.path(), kPort, &why);
-  ASSERT_TRUE(writer) << why;
+  std::unique_ptr<PortReader> reader;
+  std::unique_ptr<PortWriter> writer;
+};
+
+TEST_F(DdsShmPair, MessagesOfEverySizeArriveIntactInOrderAcrossManyWraps) {
   EXPECT_EQ(writer->lane(), 0u);
   // Sizes from 0 to the largest RTPS message; 8 MB in all, 8 times round the 1 MB lane.
   const std::uint32_t sizes[] = {0, 1, 7, 8, 9, 100, 333, 4096, 65500, 65493, 12345};
@@ -109,13 +118,7 @@ TEST(DdsShm, MessagesOfEverySizeArriveIntactInOrderAcrossManyWraps) {
   EXPECT_EQ(writer->push(huge.data(), kMaxMessage + 1), PortWriter::Push::kFull);
 }
 
-TEST(DdsShm, AFullLaneDropsAtOnceAndTakesMessagesAgainOnceRead) {
-  TempDir dir;
-  std::string why;
-  auto reader = PortReader::open(dir.path(), kPort, &why);
-  ASSERT_TRUE(reader) << why;
-  auto writer = PortWriter::open(dir.path(), kPort, &why);
-  ASSERT_TRUE(writer) << why;
+TEST_F(DdsShmPair, AFullLaneDropsAtOnceAndTakesMessagesAgainOnceRead) {
   const auto m = message(1000, 1);
   int accepted = 0;
   while (writer->push(m.data(), 1000) == PortWriter::Push::kOk) ++accepted;
@@ -211,13 +214,7 @@ TEST(DdsShm, KilledWriterGivesItsLaneToTheNextAndLiveLanesAreNeverShared) {
                      "processes");
 }
 
-TEST(DdsShm, ClosedPortIsRemovedAndItsWritersToldSoTheyReopen) {
-  TempDir dir;
-  std::string why;
-  auto reader = PortReader::open(dir.path(), kPort, &why);
-  ASSERT_TRUE(reader) << why;
-  auto writer = PortWriter::open(dir.path(), kPort, &why);
-  ASSERT_TRUE(writer) << why;
+TEST_F(DdsShmPair, ClosedPortIsRemovedAndItsWritersToldSoTheyReopen) {
   reader.reset();
   EXPECT_FALSE(std::filesystem::exists(port_path(dir.path(), kPort)));
   const auto m = message(10, 5);

@@ -70,23 +70,23 @@ constexpr std::size_t align8(std::size_t n) {
   return (n + 7) & ~std::size_t{7};
 }
 
-// Open-file-description record lock on one byte: taken (or tested) without ever waiting.
-enum class Lock { kTaken, kHeld, kUnsupported };
-Lock ofd_try_lock(int fd, off_t byte) {
+// Open-file-description record locks on one byte: taken (or tested), never waited for.
+struct flock one_byte_write_lock(off_t byte) {
   struct flock fl {};
   fl.l_type = F_WRLCK;
   fl.l_whence = SEEK_SET;
   fl.l_start = byte;
   fl.l_len = 1;
+  return fl;
+}
+enum class Lock { kTaken, kHeld, kUnsupported };
+Lock ofd_try_lock(int fd, off_t byte) {
+  struct flock fl = one_byte_write_lock(byte);
   if (::fcntl(fd, F_OFD_SETLK, &fl) == 0) return Lock::kTaken;
   return errno == EAGAIN || errno == EACCES ? Lock::kHeld : Lock::kUnsupported;
 }
 bool ofd_locked_by_other(int fd, off_t byte) {
-  struct flock fl {};
-  fl.l_type = F_WRLCK;
-  fl.l_whence = SEEK_SET;
-  fl.l_start = byte;
-  fl.l_len = 1;
+  struct flock fl = one_byte_write_lock(byte);
   if (::fcntl(fd, F_OFD_GETLK, &fl) != 0) return true;  // cannot tell: assume it is in use
   return fl.l_type != F_UNLCK;
 }
