@@ -334,7 +334,7 @@ PortWriter::Push PortWriter::push(const void* data, std::uint32_t size) {
   const std::uint32_t reserved = 0;
   std::memcpy(ring + pos, &size, sizeof size);
   std::memcpy(ring + pos + 4, &reserved, sizeof reserved);
-  std::memcpy(ring + pos + kRecordHeader, data, size);
+  if (size != 0) std::memcpy(ring + pos + kRecordHeader, data, size);  // data may be null then
   // One store publishes the record (and a wrap before it); a sender killed before it published
   // nothing. seq_cst, with `wake` and `sleeping`, so that a reader going to sleep sees it.
   lane.head.store(head + total);
