@@ -462,7 +462,7 @@ class ShmTransport : public rtps::TransportInterface {
     if (!reader) reader = shm::PortReader::open(descriptor_.directory, l.port, &why);
     if (!reader) {
       spdlog::debug("DDS shared memory: port {} not opened: {}", l.port, why);
-      return false;  // Fast DDS then tries the next port
+      return false;  // Fast DDS logs it; writers then find no reader there and use UDP
     }
     auto input = std::make_unique<Input>();
     input->reader = std::move(reader);
