@@ -272,47 +272,52 @@ fdds::DataReader* Participant::create_reader(std::string_view topic_name) {
   return create_reader(topic_name, reader_qos(topic_name));
 }
 
+// The participant's default (UDP) locators, as Fast DDS computed them, read once from a reader
+// that uses them: on a topic of its own that no writer publishes (so nothing is ever sent to
+// it), deleted at once. With DDS-Security, whose permissions name the topics allowed, on the
+// reader's own topic, best effort and volatile.
+const eprosima::fastdds::rtps::LocatorList& Participant::udp_default_locators(
+    std::string_view topic_name, const fdds::DataReaderQos& qos) {
+  if (udp_defaults_probed_) return udp_defaults_;
+  fdds::Topic* own =
+      params_.security.enabled
+          ? nullptr
+          : participant_->create_topic("ahrs/_locator_probe", topic(topic_name)->get_type_name(),
+                                       fdds::TOPIC_QOS_DEFAULT);
+  fdds::DataReaderQos probe_qos = qos;
+  probe_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+  probe_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+  fdds::DataReader* probe =
+      own != nullptr ? subscriber_->create_datareader(own, probe_qos) : nullptr;
+  if (probe == nullptr) probe = subscriber_->create_datareader(topic(topic_name), probe_qos);
+  eprosima::fastdds::rtps::LocatorList listening;
+  if (probe != nullptr) {
+    probe->get_listening_locators(listening);
+    subscriber_->delete_datareader(probe);
+  }
+  if (own != nullptr) participant_->delete_topic(own);
+  if (probe == nullptr) throw reader_error(topic_name);
+  for (const auto& l : listening)
+    if (!IPLocator::isMulticast(l)) udp_defaults_.push_back(l);
+  udp_defaults_probed_ = true;
+  return udp_defaults_;
+}
+
+Error Participant::reader_error(std::string_view topic_name) const {
+  return Error("DDS: cannot subscribe to '" + std::string(topic_name) + "'" +
+               (params_.security.enabled ? ": the permissions do not allow it" : ""));
+}
+
 fdds::DataReader* Participant::create_reader(std::string_view topic_name,
                                              const fdds::DataReaderQos& qos) {
-  auto fail = [&] {
-    return Error("DDS: cannot subscribe to '" + std::string(topic_name) + "'" +
-                 (params_.security.enabled ? ": the permissions do not allow it" : ""));
-  };
   // With shared memory the reader lists its own locators: a shared-memory port of its own,
   // then the participant's UDP ones, so that peers without our transport still reach it.
   fdds::DataReaderQos with_shm = qos;
   std::uint32_t shm_port = 0;
-  const std::string shm_dir = "/dev/shm";
+  const std::string shm_dir = kShmDirectory;
   if (has_shm_transport_ && qos.endpoint().unicast_locator_list.empty() &&
       qos.endpoint().multicast_locator_list.empty()) {
-    if (!udp_defaults_probed_) {
-      // The participant's default (UDP) locators, as Fast DDS computed them, from a reader that
-      // uses them, on a topic of its own that no writer publishes (so nothing is ever sent to
-      // it), deleted at once. With DDS-Security, whose permissions name the topics allowed, on
-      // the reader's own topic, best effort and volatile.
-      fdds::Topic* own = params_.security.enabled
-                             ? nullptr
-                             : participant_->create_topic("ahrs/_locator_probe",
-                                                          topic(topic_name)->get_type_name(),
-                                                          fdds::TOPIC_QOS_DEFAULT);
-      fdds::DataReaderQos probe_qos = qos;
-      probe_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
-      probe_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-      fdds::DataReader* probe =
-          own != nullptr ? subscriber_->create_datareader(own, probe_qos) : nullptr;
-      if (probe == nullptr) probe = subscriber_->create_datareader(topic(topic_name), probe_qos);
-      if (probe == nullptr) {
-        if (own != nullptr) participant_->delete_topic(own);
-        throw fail();
-      }
-      eprosima::fastdds::rtps::LocatorList listening;
-      probe->get_listening_locators(listening);
-      subscriber_->delete_datareader(probe);
-      if (own != nullptr) participant_->delete_topic(own);
-      for (const auto& l : listening)
-        if (!IPLocator::isMulticast(l)) udp_defaults_.push_back(l);
-      udp_defaults_probed_ = true;
-    }
+    const auto& udp = udp_default_locators(topic_name, qos);  // before a port is held
     std::string why;
     shm_port = shm::reserve_port(shm_dir, &why);
     if (shm_port == 0) {
@@ -321,7 +326,7 @@ fdds::DataReader* Participant::create_reader(std::string_view topic_name,
       // Ours last: a peer keeps at most 4 unicast locators of a reader (Fast DDS's default
       // allocation), so on a host with many interfaces ours is the one dropped, not a UDP one.
       auto& list = with_shm.endpoint().unicast_locator_list;
-      for (const auto& l : udp_defaults_) list.push_back(l);
+      for (const auto& l : udp) list.push_back(l);
       list.push_back(shm::locator(shm_dir, shm_port));
     }
   }
@@ -333,7 +338,7 @@ fdds::DataReader* Participant::create_reader(std::string_view topic_name,
         "DDS shared memory: the transport did not open port {} for '{}'; it is read over "
         "UDP",
         shm_port, topic_name);
-  if (r == nullptr) throw fail();
+  if (r == nullptr) throw reader_error(topic_name);
   return r;
 }
 

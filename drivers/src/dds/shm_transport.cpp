@@ -412,6 +412,20 @@ void host_address(const std::string& directory, octet address[16]) {
   std::memcpy(address + 8, &h, 8);
 }
 
+Locator make_locator(std::uint32_t port, const octet host[16]) {
+  Locator l;
+  l.kind = kShmLocatorKind;
+  l.port = port;
+  std::memcpy(l.address, host, 16);
+  return l;
+}
+
+// The fill*Locator calls: a port Fast DDS computed, unless the locator names one.
+bool fill_port(Locator& l, std::uint32_t port) {
+  if (l.port == 0) l.port = port;
+  return true;
+}
+
 class ShmTransport;
 
 class ShmSender : public SenderResource {
@@ -530,12 +544,10 @@ class ShmTransport : public rtps::TransportInterface {
   }
   bool getDefaultUnicastLocators(rtps::LocatorList&, std::uint32_t) const override { return false; }
   bool fillMetatrafficMulticastLocator(Locator& l, std::uint32_t port) const override {
-    if (l.port == 0) l.port = port;
-    return true;
+    return fill_port(l, port);
   }
   bool fillMetatrafficUnicastLocator(Locator& l, std::uint32_t port) const override {
-    if (l.port == 0) l.port = port;
-    return true;
+    return fill_port(l, port);
   }
   bool configureInitialPeerLocator(Locator& l,
                                    const eprosima::fastrtps::rtps::PortParameters& params,
@@ -552,8 +564,7 @@ class ShmTransport : public rtps::TransportInterface {
     return true;
   }
   bool fillUnicastLocator(Locator& l, std::uint32_t port) const override {
-    if (l.port == 0) l.port = port;
-    return true;
+    return fill_port(l, port);
   }
   std::uint32_t max_recv_buffer_size() const override { return shm::kMaxMessage; }
 
@@ -593,13 +604,7 @@ class ShmTransport : public rtps::TransportInterface {
     std::atomic<bool> running{true};
   };
 
-  Locator locator(std::uint32_t port) const {
-    Locator l;
-    l.kind = kShmLocatorKind;
-    l.port = port;
-    std::memcpy(l.address, host_, 16);
-    return l;
-  }
+  Locator locator(std::uint32_t port) const { return make_locator(port, host_); }
 
   void receive_loop(Input& in, rtps::TransportReceiverInterface* receiver, Locator local) {
     const Locator remote = locator(0);
@@ -681,11 +686,9 @@ ShmSender::ShmSender(ShmTransport& transport) : SenderResource(kShmLocatorKind) 
 }  // namespace
 
 Locator shm::locator(const std::string& directory, std::uint32_t port) {
-  Locator l;
-  l.kind = kShmLocatorKind;
-  l.port = port;
-  host_address(directory, l.address);
-  return l;
+  octet host[16];
+  host_address(directory, host);
+  return make_locator(port, host);
 }
 
 ShmTransportDescriptor::ShmTransportDescriptor()

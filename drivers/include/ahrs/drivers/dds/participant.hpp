@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <map>
 #include <memory>
-#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -19,6 +18,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "ahrs/core/error.hpp"
 #include "ahrs/drivers/dds/dds_params.hpp"
 
 namespace ahrs::drivers::dds {
@@ -70,6 +70,9 @@ class Participant {
   fdds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, fdds::Topic*, std::less<>> topics_;
   // The participant's default unicast locators (UDP), read once for readers' locator lists.
+  const eprosima::fastdds::rtps::LocatorList& udp_default_locators(std::string_view topic_name,
+                                                                   const fdds::DataReaderQos& qos);
+  Error reader_error(std::string_view topic_name) const;
   eprosima::fastdds::rtps::LocatorList udp_defaults_;
   bool udp_defaults_probed_ = false;
   bool has_shm_transport_ = false;  // ShmTransportDescriptor is among the QoS's transports

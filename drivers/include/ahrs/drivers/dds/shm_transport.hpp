@@ -40,11 +40,13 @@ namespace ahrs::drivers::dds {
 
 inline constexpr std::int32_t kShmLocatorKind = 2;  // LOCATOR_KIND_UDPv6, see above
 
+inline constexpr const char* kShmDirectory = "/dev/shm";
+
 struct ShmTransportDescriptor : eprosima::fastdds::rtps::TransportDescriptorInterface {
   ShmTransportDescriptor();
   eprosima::fastdds::rtps::TransportInterface* create_transport() const override;
   std::uint32_t min_send_buffer_size() const override { return maxMessageSize; }
-  std::string directory = "/dev/shm";  // where the port files live (tests use their own)
+  std::string directory = kShmDirectory;  // where the port files live (tests use their own)
 };
 
 namespace shm {
